@@ -1,0 +1,90 @@
+"""
+The paper's two motor-control laws and the wheel/twist conversions.
+
+Wheel speeds are in m/s, angles in radians, counter-clockwise positive (REP 103): a
+positive angle means the target is on the robot's left, and ``v_right > v_left`` turns
+the robot left. Every function takes numpy arrays (or scalars) and broadcasts.
+
+Non-finite input raises :class:`~pulltoy_ros.core.errors.ConfigError` (a ``ValueError``)
+naming the argument, so a NaN never reaches the world state.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pulltoy_ros.core.errors import ConfigError
+from pulltoy_ros.core.geometry import wrap_angle
+
+
+def require_finite(name: str, value) -> np.ndarray:
+    """Return ``value`` as a float array, or raise naming ``name`` if any entry is NaN/inf."""
+    array = np.asarray(value, dtype=float)
+    if not np.isfinite(array).all():
+        bad = array if array.ndim == 0 else array[~np.isfinite(array)][:3]
+        raise ConfigError(f'{name} must be finite, got {bad}')
+    return array
+
+
+def pulltoy(phi_f, v_c, gain):
+    """
+    Pulltoy law, eq. (1.2): wheel speeds that pull the robot by its front edge.
+
+    ``phi_f`` is the angle from the robot's front edge to the target, wrapped to
+    [-pi, pi). For 0 <= phi_f < pi/2: ``V_r = A V_c``, ``V_l = A V_c (cos phi_f -
+    sin phi_f)``; for pi/2 <= phi_f <= pi: ``V_r = -A V_c (cos phi_f - sin phi_f)``,
+    ``V_l = -A V_c``; a negative phi_f swaps right and left. The law is continuous at
+    +-pi/2 (both give a turn on the spot) and turns on the spot towards the target at pi.
+
+    Returns ``(v_right, v_left)`` before any wheel-speed limit.
+    """
+    phi = wrap_angle(require_finite('phi_f', phi_f))
+    speed = require_finite('gain', gain) * require_finite('v_c', v_c)
+    magnitude = np.abs(phi)
+    taper = speed * (np.cos(magnitude) - np.sin(magnitude))
+    in_front = magnitude < np.pi / 2
+    # The wheel on the target's side ("outer") and the other one, for a target on the left.
+    outer = np.where(in_front, speed, -taper)
+    inner = np.where(in_front, taper, -speed)
+    left_target = phi >= 0
+    return np.where(left_target, outer, inner), np.where(left_target, inner, outer)
+
+
+def thruster(omega, v_c, gain, wheel_base):
+    """
+    Thruster law, eq. (1.1): ``V_r = V_c + A omega L``, ``V_l = V_c - A omega L``.
+
+    ``omega`` is the angle from the robot to the target (radians), ``wheel_base`` is L.
+    Returns ``(v_right, v_left)`` before any wheel-speed limit.
+    """
+    turn = (require_finite('gain', gain) * require_finite('omega', omega)
+            * require_finite('wheel_base', wheel_base))
+    forward = require_finite('v_c', v_c)
+    return forward + turn, forward - turn
+
+
+def limit_wheels(v_right, v_left, max_speed):
+    """
+    Scale both wheels by the same factor so that neither exceeds ``max_speed``.
+
+    Scaling (not clipping) keeps the ratio of the two speeds, hence the curvature of the
+    path the law asked for; only the pace along it drops.
+    """
+    v_right = np.asarray(v_right, dtype=float)
+    v_left = np.asarray(v_left, dtype=float)
+    scale = np.maximum(1.0, np.maximum(np.abs(v_right), np.abs(v_left)) / max_speed)
+    return v_right / scale, v_left / scale
+
+
+def wheels_to_twist(v_right, v_left, wheel_separation):
+    """Body twist of a differential drive: ``v = (V_r + V_l)/2``, ``w = (V_r - V_l)/L``."""
+    v_right = np.asarray(v_right, dtype=float)
+    v_left = np.asarray(v_left, dtype=float)
+    return (v_right + v_left) / 2.0, (v_right - v_left) / wheel_separation
+
+
+def twist_to_wheels(linear, angular, wheel_separation):
+    """Inverse of :func:`wheels_to_twist`: ``V_r,l = v +- w L / 2``."""
+    linear = require_finite('linear velocity', linear)
+    half_turn = require_finite('angular velocity', angular) * wheel_separation / 2.0
+    return linear + half_turn, linear - half_turn

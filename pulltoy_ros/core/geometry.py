@@ -1,0 +1,25 @@
+"""Planar geometry helpers on numpy arrays (radians, metres, REP 103 axes)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+TWO_PI = 2.0 * np.pi
+
+
+def wrap_angle(angle):
+    """Wrap angles to [-pi, pi)."""
+    angle = np.asarray(angle, dtype=float)
+    # floor is several times cheaper than % on large batches.
+    return angle - TWO_PI * np.floor((angle + np.pi) * (1.0 / TWO_PI))
+
+
+def bearing(x, y, yaw, target_x, target_y):
+    """Angle of the target seen from (x, y), relative to the heading ``yaw``; CCW positive."""
+    return wrap_angle(np.arctan2(target_y - y, target_x - x) - yaw)
+
+
+def front_point(x, y, yaw, half_size):
+    """Centre of the robot's front edge: ``half_size`` ahead of its centre."""
+    return x + half_size * np.cos(yaw), y + half_size * np.sin(yaw)

@@ -1,0 +1,409 @@
+"""
+Batch simulation of N independent soccer worlds: one robot, one ball, two goals.
+
+This is the project's only physics; the sim node runs it with N = 1, the trainer and
+the experiments with N in the thousands.
+
+Description
+    IEEE VSS / MiroSot field, ``field_length`` x ``field_width`` (1.50 x 1.30 m),
+    origin at the centre, x towards the opponent goal, y to the left, yaw
+    counter-clockwise (REP 103). Walls all round, with a goal mouth ``goal_width`` wide
+    centred on each short wall: the opponent goal at x = +length/2, the own goal at
+    x = -length/2. A square two-wheeled robot (side ``robot_size``, wheels
+    ``wheel_separation`` apart) and a ball that rolls, decelerates, bounces off walls
+    and is pushed by the robot.
+
+Action
+    Commanded wheel speeds ``(v_right, v_left)`` in m/s, each of shape (N,). They are
+    scaled to ``max_wheel_speed`` (keeping their ratio) and, if ``max_wheel_accel`` is
+    finite, slewed towards at that rate. Non-finite commands raise ``ConfigError``.
+
+State (component-major array ``World.state`` of shape (9, N), SI units)
+    ====  ============  ======  =====================================
+    idx   name          unit    range
+    ====  ============  ======  =====================================
+    0     robot_x       m       inside the field, less the robot
+    1     robot_y       m       inside the field, less the robot
+    2     robot_yaw     rad     [-pi, pi)
+    3     v_right       m/s     [-max_wheel_speed, max_wheel_speed]
+    4     v_left        m/s     [-max_wheel_speed, max_wheel_speed]
+    5     ball_x        m       field, or inside a goal once scored
+    6     ball_y        m       inside the field, less the ball
+    7     ball_vx       m/s
+    8     ball_vy       m/s
+    ====  ============  ======  =====================================
+
+Events
+    ``ball_distance()`` is d_b, from the centre of the robot's front edge to the ball's
+    centre; the ball is *caught* when d_b < ``catch_distance`` (0.04 m: the ball touching
+    the front face within about 3 cm of its middle). ``scored`` is +1 when the ball's
+    centre crossed the opponent goal line inside the mouth, -1 for the own goal; a
+    scored ball stays in the goal.
+
+Starting state
+    See :class:`Scenario`. Randomness comes only from the ``numpy.random.Generator``
+    given to :meth:`World.reset`.
+
+Determinism
+    Every step is elementwise across worlds, so a world gives bit-identical results
+    alone or inside a batch, from the same start and commands.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from pulltoy_ros.core.control import limit_wheels, require_finite
+from pulltoy_ros.core.errors import ConfigError
+from pulltoy_ros.core.geometry import bearing, front_point, wrap_angle
+
+ROBOT_X, ROBOT_Y, ROBOT_YAW, V_RIGHT, V_LEFT, BALL_X, BALL_Y, BALL_VX, BALL_VY = range(9)
+STATE_SIZE = 9
+
+
+@dataclasses.dataclass(frozen=True)
+class WorldConfig:
+    """Physical constants of one world; all SI (m, s, rad)."""
+
+    field_length: float = 1.50          # m, along x (goal to goal)
+    field_width: float = 1.30           # m, along y
+    goal_width: float = 0.40            # m, mouth centred on each short wall
+    robot_size: float = 0.075           # m, side of the square robot
+    wheel_separation: float = 0.075     # m, L of eqs. (1.1) and the twist conversion
+    max_wheel_speed: float = 1.2        # m/s
+    max_wheel_accel: float = math.inf   # m/s^2 per wheel; inf = speeds change at once
+    ball_radius: float = 0.0215         # m
+    ball_deceleration: float = 0.1      # m/s^2, rolling friction
+    wall_restitution: float = 0.6       # ball normal speed kept after a wall bounce
+    robot_restitution: float = 0.3      # ball bounce off the robot (robot is immovable)
+    control_period: float = 1.0 / 40.0  # s between commands
+    substeps: int = 2                   # physics steps per control period
+    catch_distance: float = 0.04        # m, d_b below which the ball counts as caught
+
+    def __post_init__(self):
+        for field in dataclasses.fields(self):
+            value = getattr(self, field.name)
+            if not isinstance(value, (int, float)) or isinstance(value, bool):
+                raise ConfigError(f'WorldConfig.{field.name} must be a number, got {value!r}')
+            if math.isnan(value) or value < 0 or (math.isinf(value) and
+                                                   field.name != 'max_wheel_accel'):
+                raise ConfigError(
+                    f'WorldConfig.{field.name} must be finite and >= 0, got {value!r}')
+        for name in ('field_length', 'field_width', 'robot_size', 'wheel_separation',
+                     'max_wheel_speed', 'max_wheel_accel', 'ball_radius', 'control_period',
+                     'catch_distance'):
+            if getattr(self, name) <= 0:
+                raise ConfigError(f'WorldConfig.{name} must be > 0, got {getattr(self, name)}')
+        if int(self.substeps) != self.substeps or self.substeps < 1:
+            raise ConfigError(f'WorldConfig.substeps must be an integer >= 1, got {self.substeps}')
+        if self.goal_width >= self.field_width:
+            raise ConfigError(f'WorldConfig.goal_width {self.goal_width} must be smaller than '
+                              f'field_width {self.field_width}')
+        if max(self.wall_restitution, self.robot_restitution) > 1:
+            raise ConfigError('WorldConfig restitutions must be in [0, 1]')
+
+    @property
+    def half_length(self) -> float:
+        return self.field_length / 2.0
+
+    @property
+    def half_width(self) -> float:
+        return self.field_width / 2.0
+
+    @property
+    def robot_half_size(self) -> float:
+        return self.robot_size / 2.0
+
+    @property
+    def opponent_goal(self) -> tuple[float, float]:
+        """Centre of the opponent goal mouth (the one the robot attacks)."""
+        return self.half_length, 0.0
+
+    @property
+    def own_goal(self) -> tuple[float, float]:
+        """Centre of the own goal mouth (the one the robot defends)."""
+        return -self.half_length, 0.0
+
+
+class Scenario(enum.Enum):
+    """How :meth:`World.reset` places robot and ball."""
+
+    RANDOM = 'random'          # robot and still ball anywhere, random heading
+    GIVEN = 'given'            # the Placement passed to reset, in every world
+    MOVING_BALL = 'moving_ball'  # random, ball rolling in a random direction at 0.2-0.6 m/s
+    DEFENSE = 'defense'        # ball in the far half rolling at 0.4-0.7 m/s into the own goal
+
+    @classmethod
+    def parse(cls, name: str) -> Scenario:
+        try:
+            return cls(name)
+        except ValueError:
+            choices = ', '.join(s.value for s in cls)
+            raise ConfigError(f'unknown scenario {name!r}; choose one of {choices}') from None
+
+
+class Placement(NamedTuple):
+    """A start: robot pose and ball position/velocity (SI, field frame)."""
+
+    robot_x: float
+    robot_y: float
+    robot_yaw: float
+    ball_x: float
+    ball_y: float
+    ball_vx: float = 0.0
+    ball_vy: float = 0.0
+
+
+MIN_START_GAP = 0.10  # m between robot and ball centres at a random start
+
+
+class World:
+    """N worlds stepped together; see the module docstring for the contract."""
+
+    def __init__(self, config: WorldConfig | None = None, n: int = 1):
+        if n < 1:
+            raise ConfigError(f'number of worlds must be >= 1, got {n}')
+        self.config = config or WorldConfig()
+        self.n = n
+        self.state = np.zeros((STATE_SIZE, n))
+        self.scored = np.zeros(n, dtype=np.int8)
+
+    # -- starts -----------------------------------------------------------------------
+
+    def reset(self, rng: np.random.Generator, scenario: Scenario = Scenario.RANDOM,
+              mask: np.ndarray | None = None, placement: Placement | None = None) -> None:
+        """Draw new starts for the worlds in ``mask`` (all if None) from ``rng``."""
+        index = np.arange(self.n) if mask is None else np.flatnonzero(mask)
+        if index.size == 0:
+            return
+        if scenario is Scenario.GIVEN:
+            if placement is None:
+                raise ConfigError('scenario "given" needs a placement')
+            start = self._given(placement, index.size)
+        else:
+            start = self._sample(rng, scenario, index.size)
+        self.state[:, index] = start
+        self.scored[index] = 0
+
+    def _given(self, placement: Placement, count: int) -> np.ndarray:
+        values = require_finite('placement', np.asarray(placement, dtype=float))
+        c = self.config
+        margin_x = c.half_length - c.robot_half_size
+        margin_y = c.half_width - c.robot_half_size
+        if abs(placement.robot_x) > margin_x or abs(placement.robot_y) > margin_y:
+            raise ConfigError(f'robot start ({placement.robot_x}, {placement.robot_y}) is '
+                              'outside the field')
+        if (abs(placement.ball_x) > c.half_length - c.ball_radius
+                or abs(placement.ball_y) > c.half_width - c.ball_radius):
+            raise ConfigError(f'ball start ({placement.ball_x}, {placement.ball_y}) is '
+                              'outside the field')
+        start = np.zeros((STATE_SIZE, count))
+        columns = [ROBOT_X, ROBOT_Y, ROBOT_YAW, BALL_X, BALL_Y, BALL_VX, BALL_VY]
+        start[columns] = values[:, None]
+        start[ROBOT_YAW] = wrap_angle(start[ROBOT_YAW])
+        return start
+
+    def _sample(self, rng: np.random.Generator, scenario: Scenario, count: int) -> np.ndarray:
+        c = self.config
+        start = np.zeros((STATE_SIZE, count))
+        robot_margin = c.robot_size
+        ball_margin = 2 * c.ball_radius
+        pending = np.arange(count)
+        while pending.size:
+            k = pending.size
+            start[ROBOT_YAW, pending] = rng.uniform(-np.pi, np.pi, k)
+            if scenario is Scenario.DEFENSE:
+                # Robot anywhere but the far end; ball in the far half heading for the mouth.
+                start[ROBOT_X, pending] = rng.uniform(-c.half_length + robot_margin, 0.3, k)
+                start[ROBOT_Y, pending] = rng.uniform(-1, 1, k) * (c.half_width - robot_margin)
+                start[BALL_X, pending] = rng.uniform(0.0, c.half_length - 0.2, k)
+                start[BALL_Y, pending] = rng.uniform(-1, 1, k) * (c.half_width - 0.2)
+                aim_y = rng.uniform(-1, 1, k) * (c.goal_width / 2 - c.ball_radius) * 0.75
+                dx = -c.half_length - start[BALL_X, pending]
+                dy = aim_y - start[BALL_Y, pending]
+                speed = rng.uniform(0.4, 0.7, k) / np.hypot(dx, dy)
+                start[BALL_VX, pending] = dx * speed
+                start[BALL_VY, pending] = dy * speed
+            else:
+                for axis, half in ((ROBOT_X, c.half_length), (ROBOT_Y, c.half_width)):
+                    start[axis, pending] = rng.uniform(-1, 1, k) * (half - robot_margin)
+                for axis, half in ((BALL_X, c.half_length), (BALL_Y, c.half_width)):
+                    start[axis, pending] = rng.uniform(-1, 1, k) * (half - ball_margin)
+                if scenario is Scenario.MOVING_BALL:
+                    heading = rng.uniform(-np.pi, np.pi, k)
+                    speed = rng.uniform(0.2, 0.6, k)
+                    start[BALL_VX, pending] = speed * np.cos(heading)
+                    start[BALL_VY, pending] = speed * np.sin(heading)
+            gap = np.hypot(start[BALL_X, pending] - start[ROBOT_X, pending],
+                           start[BALL_Y, pending] - start[ROBOT_Y, pending])
+            pending = pending[gap < MIN_START_GAP]
+        return start
+
+    # -- dynamics ---------------------------------------------------------------------
+
+    def step(self, v_right, v_left) -> None:
+        """Advance every world by one control period under the commanded wheel speeds."""
+        c = self.config
+        s = self.state
+        v_right, v_left = limit_wheels(require_finite('v_right command', v_right),
+                                       require_finite('v_left command', v_left),
+                                       c.max_wheel_speed)
+        if math.isfinite(c.max_wheel_accel):
+            dv = c.max_wheel_accel * c.control_period
+            v_right = s[V_RIGHT] + np.clip(v_right - s[V_RIGHT], -dv, dv)
+            v_left = s[V_LEFT] + np.clip(v_left - s[V_LEFT], -dv, dv)
+        s[V_RIGHT] = v_right
+        s[V_LEFT] = v_left
+        linear = (s[V_RIGHT] + s[V_LEFT]) * 0.5
+        angular = (s[V_RIGHT] - s[V_LEFT]) * (1.0 / c.wheel_separation)
+        h = c.control_period / c.substeps
+        # The heading turns by the same angle every substep, so cos/sin of the heading are
+        # carried by rotation instead of being recomputed (they dominate the step's cost).
+        half_turn = angular * (0.5 * h)
+        cos_half, sin_half = np.cos(half_turn), np.sin(half_turn)
+        cos_yaw, sin_yaw = np.cos(s[ROBOT_YAW]), np.sin(s[ROBOT_YAW])
+        advance = linear * h
+        for _ in range(int(c.substeps)):
+            cos_mid = cos_yaw * cos_half - sin_yaw * sin_half
+            sin_mid = sin_yaw * cos_half + cos_yaw * sin_half
+            s[ROBOT_X] += advance * cos_mid
+            s[ROBOT_Y] += advance * sin_mid
+            cos_yaw = cos_mid * cos_half - sin_mid * sin_half
+            sin_yaw = sin_mid * cos_half + cos_mid * sin_half
+            self._hold_robot(cos_yaw, sin_yaw)
+            self._move_ball(h)
+            self._push_ball(linear, angular, cos_yaw, sin_yaw)
+            self._bounce_ball()
+        s[ROBOT_YAW] = wrap_angle(s[ROBOT_YAW] + angular * c.control_period)
+
+    def _hold_robot(self, cos_yaw, sin_yaw):
+        """Keep the square inside the walls: its half-extent along x and y at this heading."""
+        c = self.config
+        s = self.state
+        extent = c.robot_half_size * (np.abs(cos_yaw) + np.abs(sin_yaw))
+        for axis, half in ((ROBOT_X, c.half_length), (ROBOT_Y, c.half_width)):
+            limit = half - extent
+            np.minimum(s[axis], limit, out=s[axis])
+            np.maximum(s[axis], -limit, out=s[axis])
+
+    def _move_ball(self, h):
+        c = self.config
+        s = self.state
+        s[BALL_X] += s[BALL_VX] * h
+        s[BALL_Y] += s[BALL_VY] * h
+        speed = np.sqrt(s[BALL_VX] * s[BALL_VX] + s[BALL_VY] * s[BALL_VY])
+        # Rolling friction shortens the velocity by decel*h and never reverses it.
+        ratio = np.maximum(1.0 - (c.ball_deceleration * h) / np.maximum(speed, 1e-12), 0.0)
+        s[BALL_VX] *= ratio
+        s[BALL_VY] *= ratio
+
+    def _push_ball(self, linear, angular, cos_yaw, sin_yaw):
+        """Resolve ball/robot overlap: move the ball out and reflect its relative speed."""
+        c = self.config
+        s = self.state
+        half = c.robot_half_size
+        dx = s[BALL_X] - s[ROBOT_X]
+        dy = s[BALL_Y] - s[ROBOT_Y]
+        # Broad phase against the square's circumscribed circle; most worlds stop here.
+        reach = half * math.sqrt(2.0) + c.ball_radius
+        hit = np.flatnonzero(dx * dx + dy * dy < reach * reach)
+        if hit.size == 0:
+            return
+        dx, dy, cy, sy = dx[hit], dy[hit], cos_yaw[hit], sin_yaw[hit]
+        lx = cy * dx + sy * dy
+        ly = cy * dy - sy * dx
+        gx = lx - np.clip(lx, -half, half)
+        gy = ly - np.clip(ly, -half, half)
+        g = np.sqrt(gx * gx + gy * gy)
+        touching = g < c.ball_radius
+        if not touching.any():
+            return
+        keep = np.flatnonzero(touching)
+        hit, lx, ly, gx, gy, g, cy, sy = (a[keep] for a in (hit, lx, ly, gx, gy, g, cy, sy))
+        # Normal in the robot frame: from the nearest surface point, or, for a centre that
+        # got inside the square, out through the face of least penetration.
+        outside = g > 1e-12
+        through_x = np.abs(lx) > np.abs(ly)
+        safe_g = np.where(outside, g, 1.0)
+        side_x = np.where(lx < 0, -1.0, 1.0)
+        side_y = np.where(ly < 0, -1.0, 1.0)
+        nx = np.where(outside, gx / safe_g, np.where(through_x, side_x, 0.0))
+        ny = np.where(outside, gy / safe_g, np.where(through_x, 0.0, side_y))
+        surface_x = np.where(outside, lx - gx, np.where(through_x, side_x * half, lx))
+        surface_y = np.where(outside, ly - gy, np.where(through_x, ly, side_y * half))
+        new_lx = surface_x + nx * c.ball_radius
+        new_ly = surface_y + ny * c.ball_radius
+        world_nx = cy * nx - sy * ny
+        world_ny = sy * nx + cy * ny
+        s[BALL_X, hit] = s[ROBOT_X, hit] + cy * new_lx - sy * new_ly
+        s[BALL_Y, hit] = s[ROBOT_Y, hit] + sy * new_lx + cy * new_ly
+        # Velocity of the robot's surface point at the contact (v + w x r).
+        rx = cy * surface_x - sy * surface_y
+        ry = sy * surface_x + cy * surface_y
+        w = angular[hit]
+        point_vx = linear[hit] * cy - w * ry
+        point_vy = linear[hit] * sy + w * rx
+        closing = ((s[BALL_VX, hit] - point_vx) * world_nx
+                   + (s[BALL_VY, hit] - point_vy) * world_ny)
+        impulse = np.minimum(closing, 0.0) * (1.0 + c.robot_restitution)
+        s[BALL_VX, hit] -= impulse * world_nx
+        s[BALL_VY, hit] -= impulse * world_ny
+
+    def _bounce_ball(self):
+        c = self.config
+        s = self.state
+        r = c.ball_radius
+        limit_y = c.half_width - r
+        side = np.flatnonzero(np.abs(s[BALL_Y]) > limit_y)
+        if side.size:
+            sign = np.where(s[BALL_Y, side] < 0, -1.0, 1.0)
+            s[BALL_Y, side] = sign * (2 * limit_y) - s[BALL_Y, side]
+            s[BALL_VY, side] *= -c.wall_restitution
+        limit_x = c.half_length - r
+        end = np.flatnonzero(np.abs(s[BALL_X]) > limit_x)
+        if end.size == 0:
+            return
+        x = s[BALL_X, end]
+        sign = np.where(x < 0, -1.0, 1.0)
+        in_mouth = np.abs(s[BALL_Y, end]) < c.goal_width / 2
+        # A ball whose centre crosses the goal line inside the mouth is scored and stays
+        # in the goal; elsewhere the short wall reflects it.
+        newly = in_mouth & (np.abs(x) >= c.half_length) & (self.scored[end] == 0)
+        self.scored[end[newly]] = sign[newly]
+        done = self.scored[end] != 0
+        wall = ~in_mouth & ~done
+        s[BALL_X, end] = np.where(done, sign * (c.half_length + r),
+                                  np.where(wall, sign * (2 * limit_x) - x, x))
+        s[BALL_VX, end] *= np.where(done, 0.0, np.where(wall, -c.wall_restitution, 1.0))
+        s[BALL_VY, end] *= np.where(done, 0.0, 1.0)
+
+    # -- observations -------------------------------------------------------------------
+
+    def front(self) -> tuple[np.ndarray, np.ndarray]:
+        """Centre of each robot's front edge, the point the Pulltoy law pulls."""
+        s = self.state
+        return front_point(s[ROBOT_X], s[ROBOT_Y], s[ROBOT_YAW], self.config.robot_half_size)
+
+    def ball_distance(self) -> np.ndarray:
+        """d_b: distance from the robot's front edge centre to the ball centre (m)."""
+        fx, fy = self.front()
+        return np.hypot(self.state[BALL_X] - fx, self.state[BALL_Y] - fy)
+
+    def caught(self) -> np.ndarray:
+        """Worlds whose ball is within ``catch_distance`` of the robot's front edge."""
+        return self.ball_distance() < self.config.catch_distance
+
+    def bearing_from_front(self, target_x, target_y) -> np.ndarray:
+        """phi_f of eq. (1.2): angle from the front edge centre to a target, vs heading."""
+        fx, fy = self.front()
+        return bearing(fx, fy, self.state[ROBOT_YAW], target_x, target_y)
+
+    def bearing_from_centre(self, target_x, target_y) -> np.ndarray:
+        """omega of eq. (1.1): angle from the robot's centre to a target, vs heading."""
+        s = self.state
+        return bearing(s[ROBOT_X], s[ROBOT_Y], s[ROBOT_YAW], target_x, target_y)
