@@ -31,7 +31,7 @@ def pulltoy(phi_f, v_c, gain):
     Pulltoy law, eq. (1.2): wheel speeds that pull the robot by its front edge.
 
     ``phi_f`` is the angle from the robot's front edge to the target, wrapped to
-    [-pi, pi). For 0 <= phi_f < pi/2: ``V_r = A V_c``, ``V_l = A V_c (cos phi_f -
+    (-pi, pi]. For 0 <= phi_f < pi/2: ``V_r = A V_c``, ``V_l = A V_c (cos phi_f -
     sin phi_f)``; for pi/2 <= phi_f <= pi: ``V_r = -A V_c (cos phi_f - sin phi_f)``,
     ``V_l = -A V_c``; a negative phi_f swaps right and left. The law is continuous at
     +-pi/2 (both give a turn on the spot) and turns on the spot towards the target at pi.

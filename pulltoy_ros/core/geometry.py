@@ -9,10 +9,10 @@ TWO_PI = 2.0 * np.pi
 
 
 def wrap_angle(angle):
-    """Wrap angles to [-pi, pi)."""
+    """Wrap angles to (-pi, pi], so that +pi keeps its sign as in eq. (1.2)."""
     angle = np.asarray(angle, dtype=float)
     # floor is several times cheaper than % on large batches.
-    return angle - TWO_PI * np.floor((angle + np.pi) * (1.0 / TWO_PI))
+    return angle + TWO_PI * np.floor((np.pi - angle) * (1.0 / TWO_PI))
 
 
 def bearing(x, y, yaw, target_x, target_y):

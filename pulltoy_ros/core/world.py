@@ -24,7 +24,7 @@ State (component-major array ``World.state`` of shape (9, N), SI units)
     ====  ============  ======  =====================================
     0     robot_x       m       inside the field, less the robot
     1     robot_y       m       inside the field, less the robot
-    2     robot_yaw     rad     [-pi, pi)
+    2     robot_yaw     rad     (-pi, pi]
     3     v_right       m/s     [-max_wheel_speed, max_wheel_speed]
     4     v_left        m/s     [-max_wheel_speed, max_wheel_speed]
     5     ball_x        m       field, or inside a goal once scored
@@ -90,8 +90,8 @@ class WorldConfig:
             value = getattr(self, field.name)
             if not isinstance(value, (int, float)) or isinstance(value, bool):
                 raise ConfigError(f'WorldConfig.{field.name} must be a number, got {value!r}')
-            if math.isnan(value) or value < 0 or (math.isinf(value) and
-                                                   field.name != 'max_wheel_accel'):
+            infinite_allowed = field.name == 'max_wheel_accel'
+            if math.isnan(value) or value < 0 or (math.isinf(value) and not infinite_allowed):
                 raise ConfigError(
                     f'WorldConfig.{field.name} must be finite and >= 0, got {value!r}')
         for name in ('field_length', 'field_width', 'robot_size', 'wheel_separation',
@@ -404,6 +404,6 @@ class World:
         return bearing(fx, fy, self.state[ROBOT_YAW], target_x, target_y)
 
     def bearing_from_centre(self, target_x, target_y) -> np.ndarray:
-        """omega of eq. (1.1): angle from the robot's centre to a target, vs heading."""
+        """Omega of eq. (1.1): angle from the robot's centre to a target, vs heading."""
         s = self.state
         return bearing(s[ROBOT_X], s[ROBOT_Y], s[ROBOT_YAW], target_x, target_y)
