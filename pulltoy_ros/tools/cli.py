@@ -13,6 +13,17 @@ import sys
 
 # verb -> (module, one-line help)
 VERBS = {
+    'moving-ball': ('pulltoy_ros.tools.moving_ball', 'Fig 1.1(b): both laws chase a rolling ball'),
+    'compare': ('pulltoy_ros.tools.compare', 'Fig 1.2: time to catch over angle x distance'),
+    'hardware': ('pulltoy_ros.tools.hardware', 'the Fig 1.2 grid on other robots'),
+    'record': ('pulltoy_ros.tools.bag_record', 'record graph topics to a rosbag2 .mcap'),
+    'recover': ('pulltoy_ros.tools.bag_recover', 'rebuild a bag whose writer was killed'),
+    'replay': ('pulltoy_ros.tools.bag_replay', 'republish a bag with its timing'),
+    'analyze': ('pulltoy_ros.tools.bag_analyze', 'report and paper figures from bags'),
+    'graph': ('pulltoy_ros.tools.bringup', 'run the node graph (lockstep learning) without launch'),
+    'train': ('pulltoy_ros.tools.train', 'Q-learning in many worlds; writes a Q-table'),
+    'evaluate': ('pulltoy_ros.tools.evaluate', 'greedy success of a Q-table on fixed starts'),
+    'learn-report': ('pulltoy_ros.tools.learn_report', 'the learning experiments (Fig 1.4, 1.5)'),
 }
 
 

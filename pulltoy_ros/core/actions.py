@@ -1,0 +1,85 @@
+"""
+Action sets: an action is the angle phi_f fed to the Pulltoy law (eq. 1.2).
+
+==========  =======  ==================================================================
+name        actions  offsets (deg)
+==========  =======  ==================================================================
+uneven      8        0, +10, -10, +30, -30, +75, -75, 180, added to the ball bearing
+                     (Fig. 1.3b: dense around the target, coarse elsewhere); action 0
+                     is plain Pulltoy to the ball.
+even        8        0, 45, ..., 315 relative to the heading (Fig. 1.3a).
+fine        32       0, 11.25, ..., 348.75 relative to the heading: the "finely divided"
+                     reference with four times the actions.
+==========  =======  ==================================================================
+
+Positive angles are to the robot's left (REP 103). "The Pulltoy action" of a state is the
+one that heads for the ball: offset 0 for ``uneven``, the action nearest the ball
+bearing for ``even`` / ``fine``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+
+import numpy as np
+
+from pulltoy_ros.core.errors import ConfigError
+from pulltoy_ros.core.geometry import wrap_angle
+
+
+class ActionKind(enum.Enum):
+    """Names of the action sets."""
+
+    UNEVEN = 'uneven'
+    EVEN = 'even'
+    FINE = 'fine'
+
+    @classmethod
+    def parse(cls, name: str) -> ActionKind:
+        try:
+            return cls(name)
+        except ValueError:
+            choices = ', '.join(k.value for k in cls)
+            raise ConfigError(f'unknown action set {name!r}; choose one of {choices}') from None
+
+
+UNEVEN_OFFSETS_DEG = (0.0, 10.0, -10.0, 30.0, -30.0, 75.0, -75.0, 180.0)
+FINE_ACTIONS = 32
+
+
+@dataclasses.dataclass(frozen=True)
+class ActionSet:
+    """Offsets (rad) of one action set, relative to the ball bearing or to the heading."""
+
+    kind: ActionKind
+    offsets: np.ndarray
+    relative_to_ball: bool
+
+    @classmethod
+    def make(cls, kind: ActionKind | str) -> ActionSet:
+        kind = ActionKind.parse(kind) if isinstance(kind, str) else kind
+        if kind is ActionKind.UNEVEN:
+            return cls(kind, np.radians(UNEVEN_OFFSETS_DEG), True)
+        count = len(UNEVEN_OFFSETS_DEG) if kind is ActionKind.EVEN else FINE_ACTIONS
+        return cls(kind, wrap_angle(np.arange(count) * (2.0 * math.pi / count)), False)
+
+    @property
+    def size(self) -> int:
+        return len(self.offsets)
+
+    def angles(self, actions: np.ndarray, ball_angle: np.ndarray) -> np.ndarray:
+        """phi_f (rad, (-pi, pi]) of each action, given the ball bearing from the front edge."""
+        if self.relative_to_ball:
+            return wrap_angle(ball_angle + self.offsets[actions])
+        return self.offsets[actions]
+
+    def pulltoy_actions(self, ball_angle: np.ndarray) -> np.ndarray:
+        """The action that heads for the ball at each bearing (rad)."""
+        ball_angle = np.asarray(ball_angle)
+        if self.relative_to_ball:
+            return np.zeros(ball_angle.shape, dtype=np.intp)
+        step = 2.0 * math.pi / self.size
+        nearest = np.floor(ball_angle * (1.0 / step) + 0.5).astype(np.intp)
+        return nearest + self.size * (nearest < 0)

@@ -1,0 +1,156 @@
+"""
+Step-by-step Q-learning agent for one world: what the learner node calls every period.
+
+Usage (one control period per call; ``state`` is the (9,) or (9, 1) world state of
+:mod:`pulltoy_ros.core.world`, e.g. rebuilt from odometry)::
+
+    agent = Agent(LearnerArgs(task='ball'), WorldConfig())
+    result = agent.step(state)      # -> StepResult(angle, reward, done, success, ...)
+    publish(result.angle)           # phi_f for the Pulltoy law, radians
+    if result.done:                 # agent.last_episode holds the EpisodeResult
+        reset_the_sim()             # the next step() starts a new episode
+
+``step`` computes the discrete state and the reward of the period that led to ``state``,
+applies eq. (1.3) to the previous transition (train mode), then picks the next action.
+When the episode ends (terminated or truncated) it returns ``done=True`` and angle 0.0,
+and takes no action. It calls the same functions as the batched trainer
+(:mod:`pulltoy_ros.core.qlearning`, :mod:`pulltoy_ros.core.episodes`), so an agent driving
+``World(n=1)`` reproduces ``train(args)`` with ``num_worlds=1`` bit for bit.
+
+Modes: ``train`` (epsilon-greedy by ``LearnerArgs.epsilon(episodes)``, learning),
+``greedy`` (no exploration, no learning) and ``pulltoy`` (the baseline: the continuous
+bearing of the ball, no table use); rewards and episode ends are the same in all three.
+"""
+
+from __future__ import annotations
+
+import enum
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+
+from pulltoy_ros.core.args import LearnerArgs
+from pulltoy_ros.core.control import require_finite
+from pulltoy_ros.core.episodes import EpisodeTracker, Problem
+from pulltoy_ros.core.errors import ConfigError
+from pulltoy_ros.core.qlearning import generators, initial_table, select_actions, td_update
+from pulltoy_ros.core.qtable import load_table, save_table
+from pulltoy_ros.core.world import STATE_SIZE, WorldConfig
+
+
+class Mode(enum.Enum):
+    """What :meth:`Agent.step` does with the table."""
+
+    TRAIN = 'train'
+    GREEDY = 'greedy'
+    PULLTOY = 'pulltoy'
+
+    @classmethod
+    def parse(cls, name: str) -> Mode:
+        try:
+            return cls(name)
+        except ValueError:
+            choices = ', '.join(m.value for m in cls)
+            raise ConfigError(f'unknown mode {name!r}; choose one of {choices}') from None
+
+
+class StepResult(NamedTuple):
+    """Outcome of one :meth:`Agent.step`."""
+
+    angle: float        # phi_f (rad) to publish; 0.0 when done
+    reward: float       # reward of the period that led to this state (0 at an episode start)
+    done: bool          # the episode ended here (terminated or truncated)
+    success: bool       # ended with reward >= 1 at termination
+    action: int         # action index chosen, -1 when done
+    state_index: int    # discrete state of this step
+
+
+class EpisodeResult(NamedTuple):
+    """One finished episode."""
+
+    episode: int        # 0-based count of this agent's finished episodes
+    ret: float          # undiscounted return
+    steps: int          # control periods
+    success: bool
+
+
+class Agent:
+    """Q-learner for one world; see the module docstring."""
+
+    def __init__(self, args: LearnerArgs, world_config: WorldConfig | None = None,
+                 table: np.ndarray | None = None, mode: Mode | str = Mode.TRAIN):
+        self.args = args
+        self.problem = Problem.from_args(args, world_config)
+        self.mode = Mode.parse(mode) if isinstance(mode, str) else mode
+        rngs = generators(args.seed)
+        self.rng = rngs.agent
+        if table is None:
+            table = initial_table(self.problem, rngs.init)
+        elif table.shape != self.problem.table_shape:
+            raise ConfigError(f'Q-table shape {table.shape} does not match the problem '
+                              f'{self.problem.table_shape}')
+        self.table = table
+        self.episodes = 0
+        self.last_episode: EpisodeResult | None = None
+        self._tracker = EpisodeTracker(self.problem, 1)
+        self._previous: tuple[np.ndarray, np.ndarray] | None = None
+
+    @classmethod
+    def load(cls, path: str | Path, args: LearnerArgs, world_config: WorldConfig | None = None,
+             mode: Mode | str = Mode.GREEDY) -> Agent:
+        """Agent over the table in ``path``; QTableError if it does not match ``args``."""
+        table, meta = load_table(path, args)
+        agent = cls(args, world_config, table, mode)
+        agent.episodes = int(meta.get('episodes', 0))
+        return agent
+
+    def save(self, path: str | Path) -> None:
+        """Write the table atomically, with the episodes trained so far."""
+        save_table(path, self.table, self.args, episodes=self.episodes)
+
+    @property
+    def epsilon(self) -> float:
+        return self.args.epsilon(self.episodes) if self.mode is Mode.TRAIN else 0.0
+
+    @property
+    def in_episode(self) -> bool:
+        return self._previous is not None
+
+    def abandon(self) -> None:
+        """Drop the running episode without learning from it (e.g. an external reset)."""
+        self._previous = None
+
+    def step(self, state) -> StepResult:
+        """One control period: learn from the last transition, choose the next angle."""
+        state = require_finite('state', state)
+        if state.size != STATE_SIZE:
+            raise ConfigError(f'state must have {STATE_SIZE} entries, got shape {state.shape}')
+        state = state.reshape(STATE_SIZE, 1)
+        obs = self.problem.observe(state)
+        reward = 0.0
+        if self._previous is None:
+            self._tracker.start()
+        else:
+            transition = self._tracker.advance(obs, state)
+            reward = float(transition.reward[0])
+            if self.mode is Mode.TRAIN:
+                states, actions = self._previous
+                td_update(self.table, states, actions, transition.reward, obs.index,
+                          transition.terminated, self.args.alpha, self.args.gamma)
+            if transition.done[0]:
+                success = bool(transition.success[0])
+                self.last_episode = EpisodeResult(self.episodes, float(self._tracker.returns[0]),
+                                                  int(self._tracker.steps[0]), success)
+                self.episodes += 1
+                self._previous = None
+                return StepResult(0.0, reward, True, success, -1, int(obs.index[0]))
+        if self.mode is Mode.PULLTOY:
+            actions = self.problem.actions.pulltoy_actions(obs.ball_angle)
+            angle = obs.ball_angle
+        else:
+            actions = select_actions(self.table, obs.index, self.epsilon, self.rng)
+            angle = self.problem.actions.angles(actions, obs.ball_angle)
+        self._previous = (obs.index, actions)
+        return StepResult(float(angle[0]), reward, False, False, int(actions[0]),
+                          int(obs.index[0]))

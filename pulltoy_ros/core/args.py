@@ -1,0 +1,104 @@
+"""
+``LearnerArgs``: the one configuration of the Q-learner (cleanrl ``Args`` style).
+
+The trainer, ``pulltoy train`` (one ``--flag`` per field) and the learner node's
+parameters all map onto it; ``field.metadata['help']`` is each field's help text.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+
+from pulltoy_ros.core.actions import ActionKind
+from pulltoy_ros.core.discretize import check_edges
+from pulltoy_ros.core.errors import ConfigError
+from pulltoy_ros.core.tasks import Task
+
+
+def option(default, help_text: str):
+    """A field with its ``--help`` text (``pulltoy train`` and the node read it)."""
+    return dataclasses.field(default=default, metadata={'help': help_text})
+
+
+class Init(enum.Enum):
+    """Initial Q-values: all zero, or seeded from Pulltoy rollouts."""
+
+    ZERO = 'zero'
+    PULLTOY = 'pulltoy'
+
+    @classmethod
+    def parse(cls, name: str) -> Init:
+        try:
+            return cls(name)
+        except ValueError:
+            choices = ', '.join(i.value for i in cls)
+            raise ConfigError(f'unknown init {name!r}; choose one of {choices}') from None
+
+
+@dataclasses.dataclass(frozen=True)
+class LearnerArgs:
+    """Hyper-parameters and problem definition of one Q-learning run."""
+
+    task: str = option('ball', 'task: ball, ball_to_goal, offense or defense')
+    actions: str = option('uneven', 'action set: uneven, even or fine')
+    init: str = option('pulltoy', 'initial Q-values: zero or pulltoy (Pulltoy rollouts)')
+    alpha: float = option(0.2, 'step size of eq. (1.3)')
+    gamma: float = option(0.98, 'discount per control period (0.98: half-life 0.9 s at 40 Hz)')
+    epsilon_start: float = option(0.3, 'exploration probability at the first episode')
+    epsilon_end: float = option(0.02, 'exploration probability after epsilon_decay_episodes')
+    epsilon_decay_episodes: int = option(20000, 'episodes of the linear epsilon decay')
+    episodes: int = option(40000, 'episodes to train (all worlds together)')
+    seed: int = option(1, 'seed of every random generator of the run')
+    num_worlds: int = option(4096, 'worlds simulated together by the trainer')
+    speed: float = option(1.0, 'V_c of the Pulltoy law (m/s)')
+    gain: float = option(1.0, 'A of the Pulltoy law')
+    ball_edges: tuple[float, ...] = option((0.1, 0.3, 0.6), 'ball distance bin edges (m)')
+    goal_edges: tuple[float, ...] = option((0.3, 0.6, 1.0), 'goal distance bin edges (m)')
+    still_speed: float = option(0.05, 'ball speed (m/s) below which it counts as still')
+    goal_reach: float = option(0.2, 'd_g (m) below which the robot is near the goal (reward 2)')
+    init_episodes: int = option(4096, 'Pulltoy rollouts (episodes) used to seed the table')
+    init_gap: float = option(0.05, 'start of the other actions below the Pulltoy action')
+    eval_every: int = option(4000, 'episodes between greedy evaluations (0: only at the end)')
+    eval_starts: int = option(512, 'fixed starts of a greedy evaluation')
+    eval_seed: int = option(12345, 'seed of the fixed evaluation starts')
+
+    def __post_init__(self):
+        Task.parse(self.task)
+        ActionKind.parse(self.actions)
+        Init.parse(self.init)
+        object.__setattr__(self, 'ball_edges', check_edges('ball_edges', self.ball_edges))
+        object.__setattr__(self, 'goal_edges', check_edges('goal_edges', self.goal_edges))
+        for name in ('alpha', 'gamma', 'epsilon_start', 'epsilon_end'):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and 0 <= value <= 1):
+                raise ConfigError(f'LearnerArgs.{name} must be in [0, 1], got {value!r}')
+        for name in ('speed', 'gain', 'still_speed', 'goal_reach'):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ConfigError(f'LearnerArgs.{name} must be finite and > 0, got {value!r}')
+        if not (math.isfinite(self.init_gap) and self.init_gap >= 0):
+            raise ConfigError(f'LearnerArgs.init_gap must be finite and >= 0, '
+                              f'got {self.init_gap!r}')
+        for name in ('num_worlds', 'init_episodes', 'eval_starts'):
+            if int(getattr(self, name)) < 1:
+                raise ConfigError(f'LearnerArgs.{name} must be >= 1, got {getattr(self, name)}')
+        for name in ('episodes', 'epsilon_decay_episodes', 'eval_every', 'seed', 'eval_seed'):
+            if int(getattr(self, name)) < 0:
+                raise ConfigError(f'LearnerArgs.{name} must be >= 0, got {getattr(self, name)}')
+
+    @property
+    def task_enum(self) -> Task:
+        return Task.parse(self.task)
+
+    @property
+    def init_enum(self) -> Init:
+        return Init.parse(self.init)
+
+    def epsilon(self, episode: int) -> float:
+        """Linear schedule (cleanrl ``linear_schedule``) by episodes completed."""
+        if self.epsilon_decay_episodes == 0:
+            return self.epsilon_end
+        fraction = min(episode / self.epsilon_decay_episodes, 1.0)
+        return self.epsilon_start + fraction * (self.epsilon_end - self.epsilon_start)

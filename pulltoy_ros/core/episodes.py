@@ -1,0 +1,203 @@
+"""
+One learning problem (state space, actions, rewards) and the loops that run it in N worlds.
+
+:class:`Problem` bundles what :class:`~pulltoy_ros.core.args.LearnerArgs` selects.
+:class:`EpisodeTracker` is the per-world episode bookkeeping (steps, return, first-catch
+memory, truncation) shared by the step-by-step agent (N = 1) and the batched loops:
+:class:`Batch` (autoreset of finished worlds, for training) and :func:`play` (one episode
+per world from seeded starts, for evaluation and the Pulltoy rollouts).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+from typing import Callable, NamedTuple
+
+import numpy as np
+
+from pulltoy_ros.core.actions import ActionSet
+from pulltoy_ros.core.args import LearnerArgs
+from pulltoy_ros.core.control import pulltoy
+from pulltoy_ros.core.discretize import Observation, StateSpace
+from pulltoy_ros.core.tasks import Rewards, Task
+from pulltoy_ros.core.world import World, WorldConfig
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Problem:
+    """State space, action set and reward rules selected by one ``LearnerArgs``."""
+
+    args: LearnerArgs
+    world: WorldConfig
+    task: Task
+    space: StateSpace
+    actions: ActionSet
+    rewards: Rewards
+
+    @classmethod
+    def from_args(cls, args: LearnerArgs, world: WorldConfig | None = None) -> Problem:
+        world = world or WorldConfig()
+        task = args.task_enum
+        return cls(args, world, task,
+                   StateSpace(world, args.ball_edges, args.goal_edges, args.still_speed),
+                   ActionSet.make(args.actions), Rewards(task, world, args.goal_reach))
+
+    @property
+    def table_shape(self) -> tuple[int, int]:
+        """(num_actions, num_states): the Q-table is action-major."""
+        return self.actions.size, self.space.size
+
+    @property
+    def time_limit_steps(self) -> int:
+        """Control periods before truncation."""
+        return max(1, round(self.task.time_limit / self.world.control_period))
+
+    def observe(self, state: np.ndarray) -> Observation:
+        return self.space.observe(state)
+
+    def wheels(self, phi_f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Wheel speeds (v_right, v_left) of the Pulltoy law towards angle ``phi_f``."""
+        return pulltoy(phi_f, self.args.speed, self.args.gain)
+
+    @functools.cached_property
+    def _heading_wheels(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.wheels(self.actions.offsets)
+
+    def action_wheels(self, actions: np.ndarray, obs: Observation
+                      ) -> tuple[np.ndarray, np.ndarray]:
+        """Wheel speeds of ``actions``: same as ``wheels(actions.angles(...))``, cached."""
+        if self.actions.relative_to_ball:
+            return self.wheels(self.actions.angles(actions, obs.ball_angle))
+        # Heading-relative actions always give the same phi_f, so their wheels are a lookup.
+        v_right, v_left = self._heading_wheels
+        return v_right[actions], v_left[actions]
+
+
+class Transition(NamedTuple):
+    """Outcome of one control period in each world, (N,) arrays."""
+
+    reward: np.ndarray
+    terminated: np.ndarray
+    truncated: np.ndarray
+    success: np.ndarray
+    done: np.ndarray
+
+
+class Episodes(NamedTuple):
+    """Finished episodes: return, success and length, (k,) arrays."""
+
+    returns: np.ndarray
+    success: np.ndarray
+    steps: np.ndarray
+
+
+class EpisodeTracker:
+    """Steps, return and first-catch memory of the running episode of N worlds."""
+
+    def __init__(self, problem: Problem, n: int):
+        self.problem = problem
+        self.steps = np.zeros(n, dtype=np.int64)
+        self.returns = np.zeros(n)
+        self.caught_before = np.zeros(n, dtype=bool)
+
+    def start(self, index=slice(None)) -> None:
+        """Begin new episodes in the worlds ``index`` (all by default)."""
+        self.steps[index] = 0
+        self.returns[index] = 0.0
+        self.caught_before[index] = False
+
+    def advance(self, obs: Observation, state: np.ndarray) -> Transition:
+        """Reward and episode end of the control period that led to ``obs`` / ``state``."""
+        reward, terminated, success = self.problem.rewards(obs, state, self.caught_before)
+        self.steps += 1
+        self.returns += reward
+        truncated = (self.steps >= self.problem.time_limit_steps) & ~terminated
+        return Transition(reward, terminated, truncated, success, terminated | truncated)
+
+    def finished(self, index: np.ndarray, success: np.ndarray) -> Episodes:
+        return Episodes(self.returns[index].copy(), success[index].copy(),
+                        self.steps[index].copy())
+
+
+class Batch:
+    """N worlds that restart as soon as their episode ends (the training loop's worlds)."""
+
+    def __init__(self, problem: Problem, n: int, rng: np.random.Generator):
+        self.problem = problem
+        self.rng = rng
+        self.world = World(problem.world, n)
+        self.world.reset(rng, problem.task.scenario)
+        self.tracker = EpisodeTracker(problem, n)
+        self.obs = problem.observe(self.world.state)
+
+    def step(self, v_right: np.ndarray, v_left: np.ndarray) -> Transition:
+        """Drive every world for one period; ``obs`` becomes the next state."""
+        self.world.step(v_right, v_left)
+        self.obs = self.problem.observe(self.world.state)
+        return self.tracker.advance(self.obs, self.world.state)
+
+    def restart(self, transition: Transition) -> Episodes:
+        """Start new episodes where ``transition.done``; return the finished ones."""
+        index = np.flatnonzero(transition.done)
+        finished = self.tracker.finished(index, transition.success)
+        self.world.reset(self.rng, self.problem.task.scenario, mask=transition.done)
+        self.tracker.start(index)
+        fresh = self.problem.observe(self.world.state[:, index])
+        for column, value in zip(self.obs, fresh):
+            column[index] = value
+        return finished
+
+
+# A policy maps the observation of N worlds to (action indices, phi_f angles).
+Policy = Callable[[Observation], tuple[np.ndarray, np.ndarray]]
+
+
+class Play(NamedTuple):
+    """One episode per world from seeded starts; per-step logs are (T, N) arrays."""
+
+    episodes: Episodes
+    index: np.ndarray     # state index before each step
+    reward: np.ndarray    # reward of each step, 0 once the world's episode is over
+    active: np.ndarray    # world still in its episode at that step
+    states: np.ndarray | None  # (T + 1, 9, N) world states when recorded
+
+
+def play(problem: Problem, policy: Policy, n: int, rng: np.random.Generator,
+         record_states: bool = False) -> Play:
+    """Run one episode in each of n worlds started from ``rng``; worlds run to the longest."""
+    world = World(problem.world, n)
+    world.reset(rng, problem.task.scenario)
+    tracker = EpisodeTracker(problem, n)
+    obs = problem.observe(world.state)
+    active = np.ones(n, dtype=bool)
+    success = np.zeros(n, dtype=bool)
+    returns = np.zeros(n)
+    steps = np.zeros(n, dtype=np.int64)
+    indices, rewards, actives = [], [], []
+    states = [world.state.copy()] if record_states else None
+    while active.any():
+        _, phi_f = policy(obs)
+        world.step(*problem.wheels(phi_f))
+        next_obs = problem.observe(world.state)
+        transition = tracker.advance(next_obs, world.state)
+        indices.append(obs.index)
+        rewards.append(np.where(active, transition.reward, 0.0))
+        actives.append(active.copy())
+        ending = active & transition.done
+        success[ending] = transition.success[ending]
+        returns[ending] = tracker.returns[ending]
+        steps[ending] = tracker.steps[ending]
+        active &= ~transition.done
+        obs = next_obs
+        if states is not None:
+            states.append(world.state.copy())
+    return Play(Episodes(returns, success, steps), np.array(indices), np.array(rewards),
+                np.array(actives), None if states is None else np.array(states))
+
+
+def pulltoy_policy(problem: Problem) -> Policy:
+    """Plain Pulltoy to the ball: the continuous ball bearing, labelled with its action."""
+    def policy(obs: Observation) -> tuple[np.ndarray, np.ndarray]:
+        return problem.actions.pulltoy_actions(obs.ball_angle), obs.ball_angle
+    return policy

@@ -1,0 +1,141 @@
+"""
+Q-table files: ``.npz`` holding ``table`` (float64, actions x states) and ``metadata``.
+
+``metadata`` is a JSON string (a plain unicode array, so the file loads with
+``allow_pickle=False``)::
+
+    {"format_version": 1, "task": "ball", "actions": "uneven",
+     "ball_edges": [...], "goal_edges": [...], "still_speed": 0.05, "goal_reach": 0.2,
+     "num_states": 11520, "num_actions": 8,
+     "hyper": {"alpha": ..., "gamma": ..., "init": ..., "seed": ..., ...},
+     "episodes": 12345}
+
+Loading refuses (:class:`QTableError`, naming the file and the field) a missing,
+truncated or corrupt file, a pickled object, another format version, or a table whose
+problem definition (task, action set, edges, still speed, goal reach, shape) differs from
+the configuration. Hyper-parameters are recorded, not checked: continuing with another
+alpha is legitimate. Saving writes a temporary file in the same directory, fsyncs it and
+renames it over the target, so a crash never leaves half a file.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+from pathlib import Path
+import tempfile
+from typing import Any
+import zipfile
+
+import numpy as np
+
+from pulltoy_ros.core.actions import ActionSet
+from pulltoy_ros.core.args import LearnerArgs
+from pulltoy_ros.core.errors import QTableError
+
+FORMAT_VERSION = 1
+PROBLEM_FIELDS = ('task', 'actions', 'ball_edges', 'goal_edges', 'still_speed', 'goal_reach')
+
+
+def table_metadata(table: np.ndarray, args: LearnerArgs, **extra: Any) -> dict[str, Any]:
+    hyper = {k: v for k, v in dataclasses.asdict(args).items() if k not in PROBLEM_FIELDS}
+    meta = {'format_version': FORMAT_VERSION}
+    meta.update({k: _plain(getattr(args, k)) for k in PROBLEM_FIELDS})
+    meta.update(num_actions=int(table.shape[0]), num_states=int(table.shape[1]), hyper=hyper)
+    meta.update(extra)
+    return meta
+
+
+def _plain(value):
+    return list(value) if isinstance(value, tuple) else value
+
+
+def save_table(path: str | Path, table: np.ndarray, args: LearnerArgs, **extra: Any) -> None:
+    """Write ``table`` and its metadata to ``path`` atomically (temp file, fsync, rename)."""
+    path = Path(path)
+    meta = json.dumps(table_metadata(table, args, **extra), sort_keys=True)
+    directory = path.parent if str(path.parent) else Path('.')
+    handle = tempfile.NamedTemporaryFile(dir=directory, prefix=f'.{path.name}.',
+                                         suffix='.tmp', delete=False)
+    try:
+        with handle:
+            np.savez(handle, table=np.asarray(table, dtype=np.float64), metadata=np.array(meta))
+            os.fchmod(handle.fileno(), 0o644)  # mkstemp makes it 0600
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(handle.name, path)
+    except BaseException:
+        Path(handle.name).unlink(missing_ok=True)
+        raise
+
+
+def load_table(path: str | Path, args: LearnerArgs | None = None
+               ) -> tuple[np.ndarray, dict[str, Any]]:
+    """Table and metadata from ``path``, checked against ``args`` when given."""
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            missing = {'table', 'metadata'} - set(data.files)
+            if missing:
+                raise QTableError(f'Q-table file {path} lacks the field(s) {sorted(missing)}')
+            table = np.ascontiguousarray(data['table'])
+            meta_text = data['metadata']
+    except QTableError:
+        raise
+    except ValueError as error:
+        # numpy says "Object arrays cannot be loaded when allow_pickle=False".
+        raise QTableError(f'Q-table file {path} holds a pickled object or a bad array '
+                          f'({error}); refusing to load it') from None
+    except (OSError, EOFError, zipfile.BadZipFile, KeyError) as error:
+        raise QTableError(f'Q-table file {path} is missing, truncated or corrupt: '
+                          f'{error}') from None
+    try:
+        meta = json.loads(str(meta_text))
+    except json.JSONDecodeError as error:
+        raise QTableError(f'Q-table file {path}: field "metadata" is not JSON ({error})') from None
+    if not isinstance(meta, dict):
+        raise QTableError(f'Q-table file {path}: field "metadata" is not a JSON object')
+    version = meta.get('format_version')
+    if version != FORMAT_VERSION:
+        raise QTableError(f'Q-table file {path}: field "format_version" is {version!r}, '
+                          f'this code reads version {FORMAT_VERSION}')
+    if table.dtype != np.float64 or table.ndim != 2:
+        raise QTableError(f'Q-table file {path}: field "table" must be a 2-D float64 array, '
+                          f'got {table.dtype} {table.shape}')
+    if table.shape != (meta.get('num_actions'), meta.get('num_states')):
+        raise QTableError(f'Q-table file {path}: field "table" has shape {table.shape}, the '
+                          f'metadata says ({meta.get("num_actions")}, {meta.get("num_states")})')
+    if not np.isfinite(table).all():
+        raise QTableError(f'Q-table file {path}: field "table" holds NaN or inf')
+    if args is not None:
+        check_metadata(path, meta, args, table.shape)
+    return table, meta
+
+
+def args_from_metadata(path: str | Path, meta: dict[str, Any], **overrides: Any) -> LearnerArgs:
+    """The LearnerArgs a table was trained with (problem fields and hyper-parameters)."""
+    known = {f.name for f in dataclasses.fields(LearnerArgs)}
+    values = {k: v for k, v in meta.get('hyper', {}).items() if k in known}
+    values.update({k: tuple(v) if isinstance(v, list) else v
+                   for k, v in meta.items() if k in PROBLEM_FIELDS})
+    values.update(overrides)
+    try:
+        return LearnerArgs(**values)
+    except (TypeError, ValueError) as error:
+        raise QTableError(f'Q-table file {path}: metadata does not describe a valid '
+                          f'configuration ({error})') from None
+
+
+def check_metadata(path: Path, meta: dict[str, Any], args: LearnerArgs,
+                   shape: tuple[int, ...]) -> None:
+    """Raise QTableError naming the first problem field of ``meta`` that differs from args."""
+    for name in PROBLEM_FIELDS:
+        expected = _plain(getattr(args, name))
+        if meta.get(name) != expected:
+            raise QTableError(f'Q-table file {path}: field "{name}" is {meta.get(name)!r} but '
+                              f'the configuration has {expected!r}')
+    actions = ActionSet.make(args.actions).size
+    if shape[0] != actions:
+        raise QTableError(f'Q-table file {path}: field "table" has {shape[0]} actions, the '
+                          f'{args.actions} set has {actions}')

@@ -1,0 +1,263 @@
+"""
+What every pulltoy_ros node shares: the Jazzy ``main()``, QoS profiles, and parameters.
+
+``main()`` follows demo_nodes_py on Jazzy (init, build, spin in ``try``, swallow
+``KeyboardInterrupt`` / ``ExternalShutdownException``, destroy, ``try_shutdown``), with the
+workarounds of this rclpy build: an ``EventsExecutor`` driven by a ``spin_once`` loop (its
+``spin()`` is broken and ``MultiThreadedExecutor`` stalls).
+
+:class:`ParameterNode` declares a node's parameters from a table of :class:`Param` (typed
+default, description, check), validates every change in an on-set callback (unknown
+names, wrong types, NaN, negative speeds, cross-field checks: the reason comes back to the
+caller) and applies accepted ones in a post-set callback.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+from typing import Any, Callable, Iterable, Sequence
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import InvalidParameterValueException
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from pulltoy_ros.core.errors import ConfigError
+from pulltoy_ros.core.world import WorldConfig
+
+# Latched data (goal poses): late joiners get the last sample (nav2's map profile).
+LATCHED_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+STREAM_QOS = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
+WARN_PERIOD = 1.0  # s between repeats of one throttled warning
+
+
+# -- main -------------------------------------------------------------------------------
+
+def spin(executor, context=None) -> None:
+    """Spin until shutdown with the loop that works (and is fastest) in this rclpy build."""
+    while rclpy.ok(context=context):
+        executor.spin_once(timeout_sec=0.1)
+
+
+def run(node_factories: Sequence[Callable[[], Node]], args: list[str] | None = None) -> int:
+    """
+    Build the nodes on one executor and spin; the shape of every ``main()``.
+
+    Several factories make a composed process (all nodes, one executor). A parameter
+    refused at start-up is logged with its reason and gives exit code 2.
+    """
+    rclpy.init(args=args)
+    executor = EventsExecutor()
+    nodes: list[Node] = []
+    code = 0
+    try:
+        for factory in node_factories:
+            nodes.append(factory())
+            executor.add_node(nodes[-1])
+        spin(executor)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (InvalidParameterValueException, ConfigError) as error:
+        rclpy.logging.get_logger('pulltoy_ros').error(f'refused to start: {error}')
+        code = 2
+    finally:
+        executor.shutdown()
+        for node in reversed(nodes):
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+def main_of(node_class: type[Node]) -> Callable[[list[str] | None], None]:
+    """Return the console-script ``main(args=None)`` of a single-node process."""
+    def main(args: list[str] | None = None) -> None:
+        code = run([node_class], args)
+        if code:
+            sys.exit(code)
+    main.__doc__ = f'Run {node_class.__name__} until Ctrl-C or SIGTERM.'
+    return main
+
+
+def steady_clock() -> Clock:
+    """A clock for timers that must tick even while sim time stands still (lockstep)."""
+    return Clock(clock_type=ClockType.STEADY_TIME)
+
+
+# -- parameters -------------------------------------------------------------------------
+
+Check = Callable[[str, Any], 'str | None']
+
+
+def finite(name: str, value) -> str | None:
+    values = value if isinstance(value, (list, tuple)) else [value]
+    if any(isinstance(v, float) and not math.isfinite(v) for v in values):
+        return f'{name} must be finite, got {value!r}'
+    return None
+
+
+def non_negative(name: str, value) -> str | None:
+    if isinstance(value, float) and math.isnan(value):
+        return f'{name} must not be NaN'
+    return f'{name} must be >= 0, got {value!r}' if value < 0 else None
+
+
+def positive_finite(name: str, value) -> str | None:
+    return finite(name, value) or (f'{name} must be > 0, got {value!r}' if value <= 0 else None)
+
+
+def non_negative_finite(name: str, value) -> str | None:
+    return finite(name, value) or non_negative(name, value)
+
+
+def one_of(*choices: str) -> Check:
+    def check(name: str, value) -> str | None:
+        if value not in choices:
+            return f'{name} must be one of {", ".join(choices)}; got {value!r}'
+        return None
+    return check
+
+
+def length(count: int) -> Check:
+    def check(name: str, value) -> str | None:
+        if len(value) != count:
+            return f'{name} needs {count} values, got {len(value)}'
+        return finite(name, value)
+    return check
+
+
+def any_value(name: str, value) -> str | None:
+    return None
+
+
+@dataclasses.dataclass(frozen=True)
+class Param:
+    """One parameter: typed default (floats as ``2.0``), description, value check."""
+
+    default: Any
+    description: str
+    check: Check = any_value
+
+
+TYPE_NAMES = {
+    Parameter.Type.BOOL: 'a bool', Parameter.Type.INTEGER: 'an integer',
+    Parameter.Type.DOUBLE: 'a double (write 2.0, not 2)', Parameter.Type.STRING: 'a string',
+    Parameter.Type.DOUBLE_ARRAY: 'a list of doubles', Parameter.Type.STRING_ARRAY:
+    'a list of strings', Parameter.Type.INTEGER_ARRAY: 'a list of integers',
+}
+
+
+class ParameterNode(Node):
+    """
+    A node whose parameters come from ``PARAMETERS`` (name -> :class:`Param`).
+
+    Subclasses read ``self.values`` (name -> current value), may override
+    :meth:`check_values` for cross-field rules, and :meth:`apply` to react to accepted
+    changes after start-up.
+    """
+
+    PARAMETERS: dict[str, Param] = {}
+
+    def __init__(self, name: str, **kwargs):
+        # Undeclared names reach the on-set callback, which refuses them with a reason.
+        kwargs.setdefault('allow_undeclared_parameters', True)
+        super().__init__(name, **kwargs)
+        self.values: dict[str, Any] = {}
+        self._types = {key: Parameter.Type.from_parameter_value(spec.default)
+                       for key, spec in self.PARAMETERS.items()}
+        self.add_on_set_parameters_callback(self._validate)
+        for key, spec in self.PARAMETERS.items():
+            descriptor = ParameterDescriptor(name=key, description=spec.description)
+            self.values[key] = self.declare_parameter(key, spec.default, descriptor).value
+        self.add_post_set_parameters_callback(self._applied)
+
+    def check_values(self, values: dict[str, Any]) -> str | None:
+        """Cross-field validation of a complete candidate set; return a reason to refuse."""
+        return None
+
+    def apply(self, names: set[str]) -> None:
+        """React to accepted changes of ``names`` (``self.values`` already updated)."""
+
+    def _validate(self, parameters: list[Parameter]) -> SetParametersResult:
+        candidate = dict(self.values)
+        for parameter in parameters:
+            reason = self._reason(parameter)
+            if reason:
+                return SetParametersResult(successful=False, reason=reason)
+            if parameter.name in self.PARAMETERS:
+                candidate[parameter.name] = parameter.value
+        if len(candidate) == len(self.PARAMETERS):
+            reason = self.check_values(candidate)
+            if reason:
+                return SetParametersResult(successful=False, reason=reason)
+        return SetParametersResult(successful=True)
+
+    def _reason(self, parameter: Parameter) -> str | None:
+        spec = self.PARAMETERS.get(parameter.name)
+        if spec is None:
+            if self.has_parameter(parameter.name):
+                return None  # rclpy's own (use_sim_time, ...)
+            known = ', '.join(sorted(self.PARAMETERS))
+            return f'unknown parameter {parameter.name!r}; {self.get_name()} has {known}'
+        expected = self._types[parameter.name]
+        if parameter.type_ != expected:
+            return (f'{parameter.name} must be {TYPE_NAMES.get(expected, expected.name)}, '
+                    f'got {parameter.value!r}')
+        return spec.check(parameter.name, parameter.value)
+
+    def _applied(self, parameters: Iterable[Parameter]) -> None:
+        names = {p.name for p in parameters if p.name in self.PARAMETERS}
+        if not names or len(self.values) < len(self.PARAMETERS):
+            return
+        for parameter in parameters:
+            if parameter.name in names:
+                self.values[parameter.name] = parameter.value
+        self.apply(names)
+
+
+# -- the world's constants as parameters (sim_node and learner_node share them) -----------
+
+WORLD_CHECKS: dict[str, Check] = {'max_wheel_accel': non_negative}
+WORLD_DEFAULTS = WorldConfig()
+
+
+def world_parameters() -> dict[str, Param]:
+    """A :class:`Param` per :class:`WorldConfig` field (``rate`` replaces control_period)."""
+    table = {}
+    for field in dataclasses.fields(WorldConfig):
+        if field.name == 'control_period':
+            continue
+        default = getattr(WORLD_DEFAULTS, field.name)
+        check = WORLD_CHECKS.get(field.name, non_negative_finite)
+        table[field.name] = Param(default, f'WorldConfig.{field.name} (SI units)', check)
+    table['substeps'] = Param(int(WORLD_DEFAULTS.substeps), 'physics steps per control period',
+                              lambda name, value: None if value >= 1 else f'{name} must be >= 1')
+    table['rate'] = Param(1.0 / WORLD_DEFAULTS.control_period,
+                          'control rate in Hz (one command per 1/rate s)', positive_finite)
+    return table
+
+
+def world_config(values: dict[str, Any]) -> WorldConfig:
+    """The :class:`WorldConfig` of a node's parameter values; raises ConfigError."""
+    fields = {field.name: values[field.name] for field in dataclasses.fields(WorldConfig)
+              if field.name in values}
+    return WorldConfig(**fields, control_period=1.0 / values['rate'])
+
+
+def world_config_reason(values: dict[str, Any]) -> str | None:
+    """Why ``values`` make no valid WorldConfig, or None."""
+    try:
+        world_config(values)
+    except ConfigError as error:
+        return str(error)
+    return None

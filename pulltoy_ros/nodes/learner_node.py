@@ -1,0 +1,244 @@
+"""
+learner_node: the Q-learning agent of the core (:class:`~pulltoy_ros.core.agent.Agent`).
+
+Subscribes ``robot/odom``, ``ball/odom`` (paired by stamp), ``goal/pose`` and
+``own_goal/pose`` (latched; the learner acts once the goal is known and warns if it is not
+where its own world parameters put it). Publishes ``pulltoy/angle`` (Float64, phi_f),
+``learner/reward`` (Float64, every step) and ``learner/episode``
+(diagnostic_msgs/DiagnosticStatus, keys episode, return, steps, success, epsilon, mode,
+task). At an episode's end it publishes no angle and calls ``reset`` (call_async in a
+reentrant group); it acts again on the first state stamped at or after the ``stamp_ns``
+that the sim's reset answer names, so the lockstep handshake survives the reset.
+
+``mode``: ``train`` (learn online), ``eval`` (greedy, from ``table``), ``pulltoy`` (the
+baseline: head straight for the ball, no table). With ``table`` set, training resumes from
+the file if it exists and saves it atomically every ``save_every`` episodes and on
+shutdown. After ``episodes`` finished episodes (0: no limit) the node stops resetting.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry
+from rclpy.callback_groups import ReentrantCallbackGroup
+from std_msgs.msg import Float64
+from std_srvs.srv import Trigger
+
+from pulltoy_ros.core.agent import Agent, Mode
+from pulltoy_ros.core.args import LearnerArgs
+from pulltoy_ros.core.errors import ConfigError
+from pulltoy_ros.nodes.base import (
+    any_value, LATCHED_QOS, main_of, non_negative, non_negative_finite, one_of, Param, ParameterNode, STREAM_QOS,
+    WARN_PERIOD, world_config, world_config_reason, world_parameters)
+from pulltoy_ros.nodes.messages import odometry_to_state, time_ns
+
+MODES = {'train': Mode.TRAIN, 'eval': Mode.GREEDY, 'pulltoy': Mode.PULLTOY}
+TRAINER_ONLY = {'num_worlds', 'eval_every', 'eval_starts', 'eval_seed', 'episodes'}
+GOAL_TOLERANCE = 1e-6  # m
+LEARNER_DEFAULTS = LearnerArgs()
+
+
+def learner_parameters() -> dict[str, Param]:
+    """A :class:`Param` per node-relevant :class:`LearnerArgs` field, with its help text."""
+    table = {}
+    for field in dataclasses.fields(LearnerArgs):
+        if field.name in TRAINER_ONLY:
+            continue
+        default = getattr(LEARNER_DEFAULTS, field.name)
+        if isinstance(default, tuple):
+            default = [float(v) for v in default]
+        if isinstance(default, float):
+            check = non_negative_finite
+        elif isinstance(default, int):
+            check = non_negative
+        else:
+            check = any_value
+        table[field.name] = Param(default, f'LearnerArgs.{field.name}', check)
+    return table
+
+
+def learner_args(values: dict) -> LearnerArgs:
+    """The :class:`LearnerArgs` of the node's parameter values; raises ConfigError."""
+    fields = {f.name: values[f.name] for f in dataclasses.fields(LearnerArgs) if f.name in values}
+    fields['ball_edges'] = tuple(fields['ball_edges'])
+    fields['goal_edges'] = tuple(fields['goal_edges'])
+    return LearnerArgs(**fields)
+
+
+class LearnerNode(ParameterNode):
+    """Odometry in, angle out, Q-learning in between; see the module docstring."""
+
+    PARAMETERS = {
+        **world_parameters(),
+        **learner_parameters(),
+        'mode': Param('train', 'train, eval (greedy from table) or pulltoy (baseline)',
+                      one_of(*MODES)),
+        'episodes': Param(0, 'stop after this many episodes (0: no limit)', non_negative),
+        'table': Param('', 'Q-table .npz to resume from and save to ("": none)'),
+        'save_every': Param(100, 'episodes between table saves (0: only on shutdown)',
+                            non_negative),
+    }
+
+    def __init__(self, **kwargs):
+        super().__init__('learner_node', **kwargs)
+        self.world = world_config(self.values)
+        self.agent = self._make_agent()
+        self.robot: Odometry | None = None
+        self.ball: Odometry | None = None
+        self.goal_known = False
+        self.last_stamp = -1
+        self.min_stamp = 0
+        self.awaiting_reset = False
+        self.last_angle = 0.0
+        self.done_episodes = 0
+        self.angle_pub = self.create_publisher(Float64, 'pulltoy/angle', STREAM_QOS)
+        self.reward_pub = self.create_publisher(Float64, 'learner/reward', STREAM_QOS)
+        self.episode_pub = self.create_publisher(DiagnosticStatus, 'learner/episode', STREAM_QOS)
+        self.robot_sub = self.create_subscription(Odometry, 'robot/odom', self.on_robot,
+                                                  STREAM_QOS)
+        self.ball_sub = self.create_subscription(Odometry, 'ball/odom', self.on_ball, STREAM_QOS)
+        self.goal_sub = self.create_subscription(PoseStamped, 'goal/pose', self.on_goal,
+                                                 LATCHED_QOS)
+        self.own_goal_sub = self.create_subscription(PoseStamped, 'own_goal/pose',
+                                                     self.on_own_goal, LATCHED_QOS)
+        self.reset_client = self.create_client(Trigger, 'reset',
+                                               callback_group=ReentrantCallbackGroup())
+
+    def _make_agent(self) -> Agent:
+        args = learner_args(self.values)
+        mode = MODES[self.values['mode']]
+        path = self.values['table']
+        if path and Path(path).exists():
+            agent = Agent.load(path, args, self.world, mode)
+            self.get_logger().info(f'resumed {path} after {agent.episodes} episodes')
+            return agent
+        if mode is Mode.GREEDY:
+            raise ConfigError(f'mode eval needs an existing table file, got {path!r}')
+        return Agent(args, self.world, mode=mode)
+
+    # -- inputs -----------------------------------------------------------------------
+
+    def on_goal(self, msg: PoseStamped) -> None:
+        self._check_goal(msg, self.world.opponent_goal, 'goal/pose')
+        self.goal_known = True
+        self.try_step()
+
+    def on_own_goal(self, msg: PoseStamped) -> None:
+        self._check_goal(msg, self.world.own_goal, 'own_goal/pose')
+
+    def _check_goal(self, msg: PoseStamped, expected: tuple[float, float], topic: str) -> None:
+        error = max(abs(msg.pose.position.x - expected[0]), abs(msg.pose.position.y - expected[1]))
+        if error > GOAL_TOLERANCE:
+            self.get_logger().warning(
+                f'{topic} at ({msg.pose.position.x}, {msg.pose.position.y}) but my world '
+                f'parameters put it at {expected}: give both nodes the same field constants')
+
+    def on_robot(self, msg: Odometry) -> None:
+        self.robot = msg
+        self.try_step()
+
+    def on_ball(self, msg: Odometry) -> None:
+        self.ball = msg
+        self.try_step()
+
+    # -- stepping ---------------------------------------------------------------------
+
+    def try_step(self) -> None:
+        """Act on the odometry pair if it is complete, new, and of the running episode."""
+        if self.robot is None or self.ball is None or not self.goal_known:
+            return
+        stamp = time_ns(self.robot.header.stamp)
+        if (self.awaiting_reset or stamp != time_ns(self.ball.header.stamp)
+                or stamp <= self.last_stamp or stamp < self.min_stamp or self.finished):
+            return
+        self.last_stamp = stamp
+        try:
+            state = odometry_to_state(self.robot, self.ball, self.world)
+        except ValueError as error:
+            self.get_logger().warning(f'holding the last angle: {error}',
+                                      throttle_duration_sec=WARN_PERIOD)
+            self.angle_pub.publish(Float64(data=self.last_angle))
+            return
+        result = self.agent.step(state)
+        self.reward_pub.publish(Float64(data=result.reward))
+        if result.done:
+            self.end_episode()
+        else:
+            self.last_angle = result.angle
+            self.angle_pub.publish(Float64(data=result.angle))
+
+    @property
+    def finished(self) -> bool:
+        return 0 < self.values['episodes'] <= self.done_episodes
+
+    def end_episode(self) -> None:
+        self.done_episodes += 1
+        self.episode_pub.publish(self.episode_status())
+        every = self.values['save_every']
+        if every and self.agent.episodes % every == 0:
+            self.save()
+        if self.finished:
+            self.get_logger().info(f'{self.done_episodes} episodes done; idle')
+            self.save()
+            return
+        self.awaiting_reset = True
+        if not self.reset_client.service_is_ready():
+            self.get_logger().warning('reset service not available; waiting for it',
+                                      throttle_duration_sec=WARN_PERIOD)
+        self.reset_client.call_async(Trigger.Request()).add_done_callback(self.on_reset_done)
+
+    def on_reset_done(self, future) -> None:
+        response = future.result()
+        _, _, stamp = response.message.rpartition('stamp_ns=')
+        self.min_stamp = int(stamp) if stamp.isdigit() else self.last_stamp + 1
+        self.awaiting_reset = False
+        self.try_step()
+
+    def episode_status(self) -> DiagnosticStatus:
+        episode = self.agent.last_episode
+        values = {'episode': episode.episode, 'return': episode.ret, 'steps': episode.steps,
+                  'success': episode.success, 'epsilon': self.agent.epsilon,
+                  'mode': self.values['mode'], 'task': self.values['task']}
+        return DiagnosticStatus(
+            level=DiagnosticStatus.OK, name=f'{self.get_name()}/episode',
+            message=f'episode {episode.episode}: {"success" if episode.success else "failure"}',
+            values=[KeyValue(key=key, value=str(value)) for key, value in values.items()])
+
+    def save(self) -> None:
+        if self.values['table'] and self.agent.mode is Mode.TRAIN:
+            self.agent.save(self.values['table'])
+
+    def destroy_node(self) -> None:
+        self.save()
+        super().destroy_node()
+
+    # -- parameters -------------------------------------------------------------------
+
+    def check_values(self, values) -> str | None:
+        try:
+            learner_args(values)
+        except ConfigError as error:
+            return str(error)
+        return world_config_reason(values)
+
+    def apply(self, names: set[str]) -> None:
+        if names <= {'episodes', 'save_every', 'table'}:
+            return
+        self.world = world_config(self.values)
+        mode = MODES[self.values['mode']]
+        try:  # same problem shape: keep what was learned
+            agent = Agent(learner_args(self.values), self.world, self.agent.table, mode)
+            agent.episodes = self.agent.episodes
+        except ConfigError:
+            agent = self._make_agent()
+        self.agent = agent  # the episode in flight is dropped
+
+
+main = main_of(LearnerNode)
+
+if __name__ == '__main__':
+    main()

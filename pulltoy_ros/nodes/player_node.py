@@ -1,0 +1,141 @@
+"""
+player_node: republish a bag's topics with their recorded timing.
+
+Each recorded topic gets a publisher of its type with the QoS it was recorded with
+(transient local stays latched); messages go out as the recorded CDR bytes, in log-time
+order, spaced by their log times divided by ``rate``. ``/clock`` is republished only
+with ``clock:=true``; if the bag has no ``/clock``, the player then publishes one at each
+message's log time. ``wait_subscribers`` (default 0) waits, up to ``wait_timeout`` s,
+until every topic has that many subscribers before playing. The node exits when the
+bag has been played (after every reliable message is acknowledged).
+
+Parameters: ``bag`` (path), ``rate`` (> 0), ``clock``, ``topics`` (``['all']`` or names),
+``wait_subscribers``, ``wait_timeout``.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from typing import Any
+
+import rclpy
+from rclpy.duration import Duration
+from rclpy.executors import ExternalShutdownException
+
+from pulltoy_ros.bag import qos as bag_qos
+from pulltoy_ros.bag import topics as graph
+from pulltoy_ros.bag.errors import BagError
+from pulltoy_ros.bag.reader import BagReader
+from pulltoy_ros.core.errors import ConfigError
+from pulltoy_ros.nodes.base import non_negative, Param, ParameterNode, positive_finite
+from pulltoy_ros.nodes.recorder_node import ALL_SELECTION, message_class
+
+CLOCK_TYPE = 'rosgraph_msgs/msg/Clock'
+ACK_TIMEOUT = Duration(seconds=5)
+
+
+class PlayerNode(ParameterNode):
+    """Publishers for a bag's topics and :meth:`play` to send its messages in time."""
+
+    PARAMETERS = {
+        'bag': Param('', 'the .mcap bag to play'),
+        'rate': Param(1.0, 'playback speed factor', positive_finite),
+        'clock': Param(False, 'publish /clock from the bag'),
+        'topics': Param([ALL_SELECTION], 'topics to play; [all] for every one'),
+        'wait_subscribers': Param(0, 'subscribers per topic to wait for before playing',
+                                  non_negative),
+        'wait_timeout': Param(10.0, 's to wait for those subscribers', positive_finite),
+    }
+
+    def __init__(self, **kwargs):
+        super().__init__('player_node', **kwargs)
+        if not self.values['bag']:
+            raise ConfigError('player_node needs the bag parameter (a .mcap file)')
+        self.reader = BagReader(self.values['bag']).open()
+        self.publishers_by_topic: dict[str, Any] = {}
+        self.played: dict[str, int] = {}
+        selection = self.values['topics']
+        for name, info in self.reader.topics.items():
+            if name == graph.CLOCK and not self.values['clock']:
+                continue
+            if selection != [ALL_SELECTION] and not any(graph.matches(name, t) for t in selection):
+                continue
+            self.publishers_by_topic[name] = self.create_publisher(
+                message_class(info.type_name), name, bag_qos.publisher_qos(info.profiles))
+            self.played[name] = 0
+        self.clock_publisher = None
+        if self.values['clock'] and graph.CLOCK not in self.reader.topics:
+            self.clock_publisher = self.create_publisher(message_class(CLOCK_TYPE), graph.CLOCK,
+                                                         10)
+
+    def wait_for_subscribers(self) -> bool:
+        wanted = self.values['wait_subscribers']
+        deadline = time.monotonic() + self.values['wait_timeout']
+        while rclpy.ok(context=self.context) and time.monotonic() < deadline:
+            if all(p.get_subscription_count() >= wanted
+                   for p in self.publishers_by_topic.values()):
+                return True
+            time.sleep(0.01)
+        return False
+
+    def play(self) -> dict[str, int]:
+        """Send every message at its time; return the count per topic."""
+        rate = self.values['rate']
+        start_wall = time.monotonic_ns()
+        first: int | None = None
+        for topic, log_time, _, data in self.reader.messages(list(self.publishers_by_topic)):
+            if not rclpy.ok(context=self.context):
+                break
+            first = log_time if first is None else first
+            due = start_wall + (log_time - first) / rate
+            delay = (due - time.monotonic_ns()) / 1e9
+            if delay > 0:
+                time.sleep(delay)
+            if self.clock_publisher is not None:
+                clock = message_class(CLOCK_TYPE)()
+                clock.clock.sec, clock.clock.nanosec = divmod(log_time, 1_000_000_000)
+                self.clock_publisher.publish(clock)
+            self.publishers_by_topic[topic].publish(data)
+            self.played[topic] += 1
+        for publisher in self.publishers_by_topic.values():
+            publisher.wait_for_all_acked(ACK_TIMEOUT)
+        return dict(self.played)
+
+    def destroy_node(self) -> None:
+        self.reader.close()
+        super().destroy_node()
+
+
+def run_player(args: list[str] | None = None) -> int:
+    """Play once, the Jazzy ``main()`` shape; exit code 2 on a refused bag or parameter."""
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = PlayerNode()
+        if node.values['wait_subscribers'] and not node.wait_for_subscribers():
+            node.get_logger().warning('not every topic got its subscribers; playing anyway')
+        played = node.play()
+        print(f'player_node: played {sum(played.values())} messages '
+              f'({", ".join(f"{t} {n}" for t, n in played.items())})', file=sys.stderr)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (BagError, ConfigError) as error:
+        print(f'player_node: {error}', file=sys.stderr)
+        code = 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+def main(args: list[str] | None = None) -> None:
+    code = run_player(args)
+    if code:
+        sys.exit(code)
+
+
+if __name__ == '__main__':
+    main()

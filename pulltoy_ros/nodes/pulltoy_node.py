@@ -1,0 +1,67 @@
+"""
+pulltoy_node: the paper's motor controller, ``pulltoy/angle`` (Float64) to ``cmd_vel``.
+
+The angle is phi_f of eq. (1.2) for ``method: pulltoy`` (from the front edge to the
+target, positive to the left) or omega of eq. (1.1) for ``method: thruster``. The wheel
+speeds of the law are scaled to ``max_wheel_speed`` (ratio kept) and sent as a Twist:
+``linear.x = (V_r + V_l)/2``, ``angular.z = (V_r - V_l)/L``. A NaN/inf angle stops the
+robot (a zero Twist, so a lockstep loop keeps turning) with a throttled warning.
+"""
+
+from __future__ import annotations
+
+from geometry_msgs.msg import Twist
+from std_msgs.msg import Float64
+
+from pulltoy_ros.core.control import limit_wheels, pulltoy, thruster, wheels_to_twist
+from pulltoy_ros.core.errors import ConfigError
+from pulltoy_ros.core.world import WorldConfig
+from pulltoy_ros.nodes.base import (
+    main_of, non_negative_finite, one_of, Param, ParameterNode, positive_finite, STREAM_QOS,
+    WARN_PERIOD)
+
+DEFAULTS = WorldConfig()
+
+
+def angle_to_twist(angle: float, method: str, speed: float, gain: float,
+                   wheel_separation: float, max_wheel_speed: float) -> tuple[float, float]:
+    """``(linear.x, angular.z)`` the node publishes for ``angle``; raises on NaN/inf."""
+    if method == 'thruster':
+        wheels = thruster(angle, speed, gain, wheel_separation)
+    else:
+        wheels = pulltoy(angle, speed, gain)
+    linear, angular = wheels_to_twist(*limit_wheels(*wheels, max_wheel_speed), wheel_separation)
+    return float(linear), float(angular)
+
+
+class PulltoyNode(ParameterNode):
+    """Angle in, Twist out; see the module docstring."""
+
+    PARAMETERS = {
+        'method': Param('pulltoy', 'control law: pulltoy (eq. 1.2) or thruster (eq. 1.1)',
+                        one_of('pulltoy', 'thruster')),
+        'speed': Param(0.8, 'V_c, m/s', non_negative_finite),
+        'gain': Param(1.0, 'A', non_negative_finite),
+        'wheel_separation': Param(DEFAULTS.wheel_separation, 'L, m', positive_finite),
+        'max_wheel_speed': Param(DEFAULTS.max_wheel_speed, 'm/s', positive_finite),
+    }
+
+    def __init__(self, **kwargs):
+        super().__init__('pulltoy_node', **kwargs)
+        self.cmd_pub = self.create_publisher(Twist, 'cmd_vel', STREAM_QOS)
+        self.angle_sub = self.create_subscription(Float64, 'pulltoy/angle', self.on_angle,
+                                                  STREAM_QOS)
+
+    def on_angle(self, msg: Float64) -> None:
+        twist = Twist()
+        try:
+            twist.linear.x, twist.angular.z = angle_to_twist(msg.data, **self.values)
+        except ConfigError as error:
+            self.get_logger().warning(f'robot stopped: {error}', throttle_duration_sec=WARN_PERIOD)
+        self.cmd_pub.publish(twist)
+
+
+main = main_of(PulltoyNode)
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,207 @@
+"""
+sim_node: one soccer world (the core's :class:`World` with N = 1) on ROS topics.
+
+Publishes ``robot/odom``, ``ball/odom`` (nav_msgs/Odometry, frame ``field``),
+``goal/pose`` and ``own_goal/pose`` (PoseStamped, latched), ``/clock`` and
+``field/markers``; subscribes ``cmd_vel`` (Twist); serves ``reset`` (Trigger) and
+``pause`` (SetBool). Every stamp is sim time: ``steps * control_period``.
+
+Real time (``lockstep: false``): a steady timer steps the world at ``rate`` Hz with the
+latest command, zero once no command came for ``cmd_timeout`` s. Lockstep: the state is
+published, the world steps only when the next ``cmd_vel`` arrives, so the graph runs as
+fast as DDS allows and every run is reproducible. The first state goes out once the odom
+subscribers and a ``cmd_vel`` publisher are matched (and again whenever the odom
+subscribers reappear after going to zero); ``reset`` publishes the new start state and
+returns ``stamp_ns=<its stamp>`` in its message, so a learner can tell it from older states.
+"""
+
+from __future__ import annotations
+
+from geometry_msgs.msg import PoseStamped, Twist
+from nav_msgs.msg import Odometry
+import numpy as np
+from rosgraph_msgs.msg import Clock
+from std_srvs.srv import SetBool, Trigger
+from visualization_msgs.msg import MarkerArray
+
+from pulltoy_ros.core.control import twist_to_wheels
+from pulltoy_ros.core.errors import ConfigError
+from pulltoy_ros.core.world import Placement, Scenario, World
+from pulltoy_ros.nodes.base import (
+    LATCHED_QOS, length, main_of, non_negative_finite, one_of, Param, ParameterNode,
+    steady_clock, STREAM_QOS, WARN_PERIOD, world_config, world_config_reason,
+    world_parameters)
+from pulltoy_ros.nodes.markers import field_markers, update_markers
+from pulltoy_ros.nodes.messages import goal_pose, state_to_odometry
+
+MATCH_POLL = 0.02  # s between checks for the lockstep peers
+
+
+class SimNode(ParameterNode):
+    """The world on topics; see the module docstring."""
+
+    PARAMETERS = {
+        **world_parameters(),
+        'scenario': Param('random', 'start of each episode',
+                          one_of(*(s.value for s in Scenario))),
+        'placement': Param([-0.3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                           'start for scenario "given": robot x y yaw, ball x y vx vy',
+                           length(7)),
+        'seed': Param(0, 'seed of the start draws (episode k gets the k-th draw)'),
+        'lockstep': Param(False, 'step once per cmd_vel instead of on a timer'),
+        'cmd_timeout': Param(1.0, 's without cmd_vel before the robot stops (0: never)',
+                             non_negative_finite),
+        'marker_period': Param(0.1, 'sim s between field/markers (0: none)',
+                               non_negative_finite),
+        'publish_clock': Param(True, 'publish sim time on /clock'),
+    }
+
+    def __init__(self, **kwargs):
+        super().__init__('sim_node', **kwargs)
+        self.world = World(world_config(self.values))
+        self.rng = np.random.default_rng(self.values['seed'])
+        self.sim_ns = 0
+        self.episode = 0
+        self.paused = False
+        self.command = (0.0, 0.0)
+        self.command_time = self.get_clock().now()
+        self.pending_command: tuple[float, float] | None = None
+        self.next_marker_ns = 0
+        self.peers_matched = False
+        self._start_episode()
+        self.robot_pub = self.create_publisher(Odometry, 'robot/odom', STREAM_QOS)
+        self.ball_pub = self.create_publisher(Odometry, 'ball/odom', STREAM_QOS)
+        self.goal_pub = self.create_publisher(PoseStamped, 'goal/pose',
+                                              LATCHED_QOS)
+        self.own_goal_pub = self.create_publisher(PoseStamped, 'own_goal/pose',
+                                                  LATCHED_QOS)
+        self.clock_pub = self.create_publisher(Clock, '/clock', STREAM_QOS)
+        self.marker_pub = self.create_publisher(MarkerArray, 'field/markers', STREAM_QOS)
+        self.markers = field_markers(self.world.config)
+        self.cmd_sub = self.create_subscription(Twist, 'cmd_vel', self.on_cmd_vel, STREAM_QOS)
+        self.reset_srv = self.create_service(Trigger, 'reset', self.on_reset)
+        self.pause_srv = self.create_service(SetBool, 'pause', self.on_pause)
+        self.match_timer = self.create_timer(MATCH_POLL, self.check_peers, clock=steady_clock())
+        self.step_timer = None
+        self.apply({'lockstep'})
+        self.publish_goals()
+
+    # -- stepping ---------------------------------------------------------------------
+
+    def _odom(self):
+        return state_to_odometry(self.world.state[:, 0], self.world.config, self.sim_ns)
+
+    def _start_episode(self) -> None:
+        scenario = Scenario.parse(self.values['scenario'])
+        placement = Placement(*self.values['placement']) if scenario is Scenario.GIVEN else None
+        self.world.reset(self.rng, scenario, placement=placement)
+
+    def step(self, v_right: float, v_left: float) -> None:
+        self.world.step(v_right, v_left)
+        self.sim_ns += self.period_ns
+        self.publish_state()
+
+    def publish_state(self) -> None:
+        robot, ball = self._odom()
+        self.robot_pub.publish(robot)
+        self.ball_pub.publish(ball)
+        if self.values['publish_clock']:
+            self.clock_pub.publish(Clock(clock=robot.header.stamp))
+        if self.marker_period_ns and self.sim_ns >= self.next_marker_ns:
+            self.next_marker_ns = self.sim_ns + self.marker_period_ns
+            self.marker_pub.publish(update_markers(self.markers, self.world.state[:, 0],
+                                                   robot.header.stamp))
+
+    def publish_goals(self) -> None:
+        self.goal_pub.publish(goal_pose(self.world.config.opponent_goal, self.sim_ns))
+        self.own_goal_pub.publish(goal_pose(self.world.config.own_goal, self.sim_ns))
+
+    def on_timer(self) -> None:
+        if self.paused:
+            return
+        timeout = self.values['cmd_timeout']
+        age = (self.get_clock().now() - self.command_time).nanoseconds * 1e-9
+        self.step(*((0.0, 0.0) if timeout and age > timeout else self.command))
+
+    def check_peers(self) -> None:
+        """Lockstep: publish the current state when the loop's peers (re)appear."""
+        matched = (min(self.robot_pub.get_subscription_count(),
+                       self.ball_pub.get_subscription_count()) > 0
+                   and self.cmd_sub.get_publisher_count() > 0)
+        if matched and not self.peers_matched and self.values['lockstep']:
+            self.publish_state()
+        self.peers_matched = matched
+
+    # -- callbacks --------------------------------------------------------------------
+
+    def on_cmd_vel(self, msg: Twist) -> None:
+        try:
+            wheels = twist_to_wheels(msg.linear.x, msg.angular.z,
+                                     self.world.config.wheel_separation)
+            command = (float(wheels[0]), float(wheels[1]))
+        except ConfigError as error:
+            self.get_logger().warning(f'cmd_vel ignored, robot stopped: {error}',
+                                      throttle_duration_sec=WARN_PERIOD)
+            command = (0.0, 0.0)
+        self.command = command
+        self.command_time = self.get_clock().now()
+        if self.values['lockstep']:
+            if self.paused:
+                self.pending_command = command
+            else:
+                self.step(*command)
+
+    def on_reset(self, request: Trigger.Request, response: Trigger.Response):
+        self.episode += 1
+        self._start_episode()
+        self.command = (0.0, 0.0)
+        self.pending_command = None
+        self.sim_ns += self.period_ns  # keeps stamps unique: the start is a new state
+        self.publish_state()
+        response.success = True
+        response.message = f'episode {self.episode} started; stamp_ns={self.sim_ns}'
+        return response
+
+    def on_pause(self, request: SetBool.Request, response: SetBool.Response):
+        self.paused = bool(request.data)
+        if not self.paused and self.pending_command is not None:
+            command, self.pending_command = self.pending_command, None
+            self.step(*command)
+        response.success = True
+        response.message = 'paused' if self.paused else 'running'
+        return response
+
+    # -- parameters -------------------------------------------------------------------
+
+    def check_values(self, values) -> str | None:
+        return world_config_reason(values)
+
+    @property
+    def period_ns(self) -> int:
+        return round(self.world.config.control_period * 1e9)
+
+    @property
+    def marker_period_ns(self) -> int:
+        return round(self.values['marker_period'] * 1e9)
+
+    def apply(self, names: set[str]) -> None:
+        self.world.config = world_config(self.values)
+        if 'seed' in names:
+            self.rng = np.random.default_rng(self.values['seed'])
+        if names & {'field_length', 'field_width', 'goal_width', 'robot_size', 'ball_radius'}:
+            self.markers = field_markers(self.world.config)
+            self.publish_goals()
+        if names & {'lockstep', 'rate'}:
+            if self.step_timer is not None:
+                self.destroy_timer(self.step_timer)
+                self.step_timer = None
+            if not self.values['lockstep']:
+                self.step_timer = self.create_timer(self.world.config.control_period,
+                                                    self.on_timer, clock=steady_clock())
+            self.peers_matched = False
+
+
+main = main_of(SimNode)
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,30 @@
+"""
+Topic-level test harness: node processes in an isolated DDS domain, and a probe node.
+
+.. code-block:: python
+
+    from geometry_msgs.msg import Twist
+    from std_msgs.msg import Float64
+
+    def test_angle_drives_cmd_vel(ros_graph):            # fixture from .fixtures
+        ros_graph.start('pulltoy_node', params={'speed': 0.5})
+        twists = ros_graph.collect('cmd_vel', Twist)      # waits for the match
+        ros_graph.publish('pulltoy/angle', Float64(data=0.3))
+        assert twists.wait_for(1)[0].linear.x > 0
+
+Public API (kept stable): :class:`RosGraph`, :class:`Collector`, :class:`NodeProcess`,
+:class:`DomainLease`, :func:`allocate_domain`, :func:`ros_environment`,
+:func:`ros_arguments`, :func:`node_command`, :func:`stop_processes`,
+:func:`clean_shared_memory`, :class:`HarnessTimeout`, and the fixtures ``ros_domain`` and
+``ros_graph`` in :mod:`pulltoy_ros.testing.fixtures`.
+"""
+
+from pulltoy_ros.testing.harness import (
+    allocate_domain, clean_shared_memory, Collector, DomainLease, HarnessTimeout, node_command,
+    NodeProcess, PROFILE_FILE, ros_arguments, ros_environment, RosGraph, stop_processes)
+
+__all__ = [
+    'Collector', 'DomainLease', 'HarnessTimeout', 'NodeProcess', 'PROFILE_FILE', 'RosGraph',
+    'allocate_domain', 'clean_shared_memory', 'node_command', 'ros_arguments',
+    'ros_environment', 'stop_processes',
+]

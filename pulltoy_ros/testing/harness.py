@@ -1,0 +1,484 @@
+"""
+Run ROS 2 node processes in an isolated DDS domain and talk to them from a test.
+
+:class:`RosGraph` is the whole harness: it leases a free ``ROS_DOMAIN_ID``, starts node
+processes with ``--ros-args``, owns an in-process *probe* node (its own rclpy context) that
+waits for nodes, topics and services, publishes, collects messages, calls services and
+sets remote parameters, and on exit stops every process (SIGINT, then SIGKILL after a
+timeout) and removes the Fast DDS shared-memory files of any process it had to kill.
+
+Every wait has a timeout and raises :class:`HarnessTimeout` (a ``TimeoutError``) naming
+what did not happen, with the tail of each process's log; nothing sleeps a fixed time.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import math
+import os
+from pathlib import Path
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from typing import Any, Callable, Iterator, Sequence
+
+import rclpy
+from rclpy.context import Context
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile
+from rclpy.signals import SignalHandlerOptions
+
+PACKAGE_MODULE = 'pulltoy_ros.nodes'
+PROFILE_FILE = Path(__file__).with_name('fast_discovery.xml')
+DOMAIN_RANGE = range(20, 100)  # the ids that are safe on Linux with Fast DDS's port formula
+LOCK_DIR = Path(tempfile.gettempdir())
+
+
+class HarnessTimeout(TimeoutError):
+    """A wait of the harness ran out; the message says what was awaited."""
+
+
+# -- domain isolation -------------------------------------------------------------------
+
+class DomainLease:
+    """
+    An exclusive ``ROS_DOMAIN_ID``, held by an ``fcntl`` lock on ``/tmp`` until released.
+
+    The lock dies with the process, so a crashed test run never leaks its domain; parallel
+    pytest runs (any user, any checkout) each get a different id.
+    """
+
+    def __init__(self, domain_id: int, lock_file):
+        self.domain_id = domain_id
+        self._lock_file = lock_file
+
+    def release(self) -> None:
+        if self._lock_file is not None:
+            self._lock_file.close()
+            self._lock_file = None
+
+    def __enter__(self) -> DomainLease:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.release()
+
+
+def allocate_domain(domains: Sequence[int] = DOMAIN_RANGE) -> DomainLease:
+    """Lease the first free domain id of ``domains``; raise if every one is taken."""
+    start = os.getpid() % len(domains)  # spread concurrent runs so they rarely contend
+    for offset in range(len(domains)):
+        domain_id = domains[(start + offset) % len(domains)]
+        path = LOCK_DIR / f'pulltoy_ros_domain_{domain_id}.lock'
+        lock_file = open(path, 'a')  # noqa: SIM115 - held open for the lease's lifetime
+        try:
+            fcntl.flock(lock_file, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            lock_file.close()
+            continue
+        return DomainLease(domain_id, lock_file)
+    raise RuntimeError(f'no free ROS_DOMAIN_ID in {domains.start}..{domains[-1]} '
+                       f'(lock files {LOCK_DIR}/pulltoy_ros_domain_*.lock)')
+
+
+def ros_environment(domain_id: int, base: dict[str, str] | None = None) -> dict[str, str]:
+    """Return ``base`` (default ``os.environ``) set up for an isolated, localhost-only domain."""
+    env = dict(os.environ if base is None else base)
+    env['ROS_DOMAIN_ID'] = str(domain_id)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(PROFILE_FILE)
+    env.setdefault('RCUTILS_LOGGING_BUFFERED_STREAM', '0')
+    env['PYTHONUNBUFFERED'] = '1'
+    return env
+
+
+@contextlib.contextmanager
+def environment_applied(env: dict[str, str]) -> Iterator[None]:
+    """Apply the ROS variables of ``env`` to this process (for an in-process rclpy context)."""
+    names = ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'FASTRTPS_DEFAULT_PROFILES_FILE')
+    saved = {name: os.environ.get(name) for name in names}
+    for name in names:
+        if name in env:
+            os.environ[name] = env[name]
+        else:
+            os.environ.pop(name, None)
+    try:
+        yield
+    finally:
+        for name, value in saved.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
+
+
+def clean_shared_memory() -> None:
+    """Remove Fast DDS shared-memory files whose owner died (``fastdds shm clean``)."""
+    script = Path(sys.prefix) / 'tools' / 'fastdds' / 'fastdds.py'
+    if script.exists():
+        command = [sys.executable, str(script), 'shm', 'clean']
+    elif shutil.which('fastdds'):
+        command = ['fastdds', 'shm', 'clean']
+    else:
+        return
+    subprocess.run(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                   check=False, timeout=30)
+
+
+# -- processes --------------------------------------------------------------------------
+
+def node_command(executable: str) -> list[str]:
+    """
+    Command line that starts ``executable``.
+
+    The console script next to this interpreter (a venv's ``bin/``) if it exists, else
+    ``python -m pulltoy_ros.nodes.<executable>``; a dotted name is run as a module.
+    """
+    if '.' in executable:
+        return [sys.executable, '-m', executable]
+    script = Path(sys.executable).parent / executable
+    if script.exists():
+        return [str(script)]
+    return [sys.executable, '-m', f'{PACKAGE_MODULE}.{executable}']
+
+
+def format_parameter(value: Any) -> str:
+    """Render a parameter value for ``-p name:=value`` (floats always with a point)."""
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            return str(value).lower().replace('inf', '.inf').replace('nan', '.nan')
+        text = repr(value)
+        return text if ('.' in text or 'e' in text) else text + '.0'
+    if isinstance(value, (list, tuple)):
+        return '[' + ', '.join(format_parameter(item) for item in value) + ']'
+    return str(value)
+
+
+def ros_arguments(name: str | None = None, params: dict[str, Any] | None = None,
+                  params_file: str | os.PathLike | None = None,
+                  remaps: dict[str, str] | None = None,
+                  log_level: str | None = None) -> list[str]:
+    """Build a ``--ros-args`` list: node name, params file, ``-p`` values, remaps."""
+    args = ['--ros-args']
+    if name:
+        args += ['-r', f'__node:={name}']
+    if params_file:
+        args += ['--params-file', str(params_file)]
+    for key, value in (params or {}).items():
+        args += ['-p', f'{key}:={format_parameter(value)}']
+    for source, target in (remaps or {}).items():
+        args += ['-r', f'{source}:={target}']
+    if log_level:
+        args += ['--log-level', log_level]
+    return args
+
+
+class NodeProcess:
+    """One child process; its stdout and stderr go to ``log_path``."""
+
+    def __init__(self, name: str, command: list[str], env: dict[str, str], log_path: Path):
+        self.name = name
+        self.command = command
+        self.log_path = log_path
+        self._log = open(log_path, 'wb')  # noqa: SIM115 - closed in stop()
+        self.popen = subprocess.Popen(command, env=env, stdout=self._log,
+                                      stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+        self.killed = False
+
+    @property
+    def pid(self) -> int:
+        return self.popen.pid
+
+    @property
+    def returncode(self) -> int | None:
+        return self.popen.poll()
+
+    def running(self) -> bool:
+        return self.popen.poll() is None
+
+    def log(self, tail: int = 4000) -> str:
+        """The last ``tail`` characters the process printed."""
+        self._log.flush()
+        try:
+            return self.log_path.read_text(errors='replace')[-tail:]
+        except OSError:
+            return ''
+
+    def interrupt(self, sig: int = signal.SIGINT) -> None:
+        if self.running():
+            self.popen.send_signal(sig)
+
+    def stop(self, timeout: float = 5.0) -> int:
+        """SIGINT, then SIGKILL after ``timeout`` seconds; return the exit code."""
+        self.interrupt()
+        try:
+            self.popen.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.popen.kill()
+            self.killed = True
+            self.popen.wait()
+        self._log.close()
+        return self.popen.returncode
+
+
+def stop_processes(processes: Sequence[NodeProcess], timeout: float = 5.0) -> bool:
+    """Interrupt all at once, wait, kill stragglers; return True if any had to be killed."""
+    for process in processes:
+        process.interrupt()
+    deadline = time.monotonic() + timeout
+    for process in processes:
+        process.stop(max(deadline - time.monotonic(), 0.01))
+    killed = any(process.killed for process in processes)
+    if killed:
+        clean_shared_memory()
+    return killed
+
+
+# -- the probe --------------------------------------------------------------------------
+
+class Collector:
+    """Messages received on one topic, in arrival order."""
+
+    def __init__(self, graph: RosGraph, topic: str):
+        self.graph = graph
+        self.topic = topic
+        self.messages: list[Any] = []
+
+    def __call__(self, msg) -> None:
+        self.messages.append(msg)
+
+    def __len__(self) -> int:
+        return len(self.messages)
+
+    @property
+    def last(self):
+        return self.messages[-1] if self.messages else None
+
+    def clear(self) -> None:
+        self.messages.clear()
+
+    def wait_for(self, count: int = 1, timeout: float = 10.0) -> list[Any]:
+        """Spin until ``count`` messages arrived; return them all."""
+        self.graph.spin_until(lambda: len(self.messages) >= count, timeout,
+                              f'{count} message(s) on {self.topic} (got {len(self.messages)})')
+        return self.messages
+
+
+class RosGraph:
+    """
+    An isolated domain with node processes and a probe node; use as a context manager.
+
+    ``RosGraph()`` leases its own domain; pass ``lease`` to share one (the pytest fixture
+    shares one per test session). ``workdir`` receives the process logs. ``env`` replaces
+    the isolated environment of :func:`ros_environment` (the bring-up runs in the user's).
+    """
+
+    def __init__(self, lease: DomainLease | None = None, workdir: str | os.PathLike | None = None,
+                 probe_name: str = 'pulltoy_test_probe', env: dict[str, str] | None = None):
+        self._own_lease = lease is None
+        self.lease = lease or allocate_domain()
+        self.domain_id = self.lease.domain_id
+        self.env = env if env is not None else ros_environment(self.domain_id)
+        self._tmp = None if workdir else tempfile.TemporaryDirectory(prefix='pulltoy_graph_')
+        self.workdir = Path(workdir or self._tmp.name)
+        self.workdir.mkdir(parents=True, exist_ok=True)
+        self.env['ROS_LOG_DIR'] = str(self.workdir / 'ros_log')
+        self.processes: list[NodeProcess] = []
+        self._probe_name = probe_name
+        self._publishers: dict[str, Any] = {}
+        self._env_guard = None
+        self.context: Context | None = None
+        self.node: Node | None = None
+        self.executor = None
+
+    # -- lifecycle ----------------------------------------------------------------------
+
+    def __enter__(self) -> RosGraph:
+        self._env_guard = environment_applied(self.env)
+        self._env_guard.__enter__()
+        self.context = Context()
+        # No rclpy signal handlers: Ctrl-C stays a KeyboardInterrupt of the caller.
+        rclpy.init(context=self.context, domain_id=self.domain_id,
+                   signal_handler_options=SignalHandlerOptions.NO)
+        self.node = rclpy.create_node(self._probe_name, context=self.context)
+        self.executor = EventsExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Stop every process, destroy the probe, release the domain (idempotent)."""
+        stop_processes([p for p in self.processes if p.returncode is None])
+        self.processes.clear()
+        if self.node is not None:
+            self.executor.shutdown()
+            self.node.destroy_node()
+            self.node = None
+            rclpy.try_shutdown(context=self.context)
+        if self._env_guard is not None:
+            self._env_guard.__exit__(None, None, None)
+            self._env_guard = None
+        if self._own_lease:
+            self.lease.release()
+        if self._tmp is not None:
+            self._tmp.cleanup()
+            self._tmp = None
+
+    # -- processes ----------------------------------------------------------------------
+
+    def start(self, executable: str, *, name: str | None = None,
+              params: dict[str, Any] | None = None,
+              params_file: str | os.PathLike | None = None,
+              remaps: dict[str, str] | None = None, args: Sequence[str] = (),
+              log_level: str | None = None, wait: bool = True,
+              timeout: float = 15.0) -> NodeProcess:
+        """
+        Start a node process in this domain.
+
+        ``executable`` is a console script / ``pulltoy_ros.nodes`` module name (``sim_node``)
+        or a dotted module. ``args`` go before ``--ros-args``. With ``wait`` (default) this
+        returns once the node ``name`` (default ``executable``) is visible in the graph.
+        """
+        node_name = name or executable.rsplit('.', 1)[-1]
+        command = node_command(executable) + list(args) + ros_arguments(
+            name, params, params_file, remaps, log_level)
+        log_path = self.workdir / f'{node_name}.{len(self.processes)}.log'
+        process = NodeProcess(node_name, command, self.env, log_path)
+        self.processes.append(process)
+        if wait:
+            self.wait_for_node(node_name, timeout)
+        return process
+
+    def stop(self, process: NodeProcess, timeout: float = 5.0) -> int:
+        """Stop one process (SIGINT, SIGKILL after ``timeout``); return its exit code."""
+        code = process.stop(timeout)
+        if process.killed:
+            clean_shared_memory()
+        return code
+
+    # -- waiting ------------------------------------------------------------------------
+
+    def spin_once(self, timeout: float = 0.01) -> None:
+        self.executor.spin_once(timeout_sec=timeout)
+
+    def spin_until(self, predicate: Callable[[], bool], timeout: float, what: str) -> None:
+        """Spin the probe until ``predicate()`` holds; raise :class:`HarnessTimeout` after."""
+        deadline = time.monotonic() + timeout
+        while not predicate():
+            if time.monotonic() > deadline:
+                raise HarnessTimeout(f'timed out after {timeout} s waiting for {what}'
+                                     + self._process_report())
+            dead = [p for p in self.processes if p.returncode not in (None, 0)]
+            if dead:
+                raise RuntimeError(f'while waiting for {what}: process {dead[0].name} exited '
+                                   f'with {dead[0].returncode}' + self._process_report())
+            self.executor.spin_once(timeout_sec=0.005)
+
+    def spin_for(self, seconds: float) -> None:
+        """Keep spinning the probe for ``seconds`` (to observe that nothing happens)."""
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=min(0.01, max(deadline - time.monotonic(), 0)))
+
+    def _process_report(self) -> str:
+        lines = []
+        for process in self.processes:
+            state = 'running' if process.running() else f'exit {process.returncode}'
+            lines.append(f'\n--- {process.name} ({state}) {process.log_path}:\n{process.log(1500)}')
+        return ''.join(lines)
+
+    def wait_for_node(self, name: str, timeout: float = 15.0) -> None:
+        """Wait until a node called ``name`` (any namespace) is in the graph."""
+        self.spin_until(lambda: name in self.node.get_node_names(), timeout, f'node {name}')
+
+    def wait_for_subscribers(self, topic: str, count: int = 1, timeout: float = 10.0) -> None:
+        """Wait until ``topic`` has ``count`` subscriptions and our publisher matched them."""
+        publisher = self._publishers.get(self._resolve(topic))
+        if publisher is not None:
+            self.spin_until(lambda: publisher.get_subscription_count() >= count, timeout,
+                            f'{count} subscriber(s) matching our publisher on {topic}')
+        else:
+            self.spin_until(lambda: self.node.count_subscribers(topic) >= count, timeout,
+                            f'{count} subscriber(s) on {topic}')
+
+    def wait_for_publishers(self, topic: str, count: int = 1, timeout: float = 10.0) -> None:
+        """Wait until ``topic`` has ``count`` publishers in the graph."""
+        self.spin_until(lambda: self.node.count_publishers(topic) >= count, timeout,
+                        f'{count} publisher(s) on {topic}')
+
+    def _resolve(self, topic: str) -> str:
+        return self.node.resolve_topic_name(topic)
+
+    # -- topics -------------------------------------------------------------------------
+
+    def collect(self, topic: str, msg_type, qos: QoSProfile | int = 10,
+                publishers: int = 1, timeout: float = 10.0, raw: bool = False) -> Collector:
+        """
+        Subscribe to ``topic`` and return a :class:`Collector` of what arrives.
+
+        Waits until the subscription has matched ``publishers`` publishers (0 to skip).
+        """
+        collector = Collector(self, topic)
+        subscription = self.node.create_subscription(msg_type, topic, collector, qos, raw=raw)
+        if publishers:
+            self.spin_until(lambda: subscription.get_publisher_count() >= publishers, timeout,
+                            f'{publishers} publisher(s) matching our subscription on {topic}')
+        return collector
+
+    def publisher(self, topic: str, msg_type, qos: QoSProfile | int = 10,
+                  subscribers: int = 1, timeout: float = 10.0):
+        """Create (once) a probe publisher on ``topic``; wait until ``subscribers`` match."""
+        key = self._resolve(topic)
+        if key not in self._publishers:
+            self._publishers[key] = self.node.create_publisher(msg_type, topic, qos)
+        publisher = self._publishers[key]
+        if subscribers:
+            self.spin_until(lambda: publisher.get_subscription_count() >= subscribers, timeout,
+                            f'{subscribers} subscriber(s) matching our publisher on {topic}')
+        return publisher
+
+    def publish(self, topic: str, msg, qos: QoSProfile | int = 10) -> None:
+        """Publish ``msg`` on ``topic`` once a subscriber matched."""
+        self.publisher(topic, type(msg), qos).publish(msg)
+
+    # -- services and parameters ----------------------------------------------------------
+
+    def call(self, srv_type, name: str, request=None, timeout: float = 10.0):
+        """Call service ``name`` and return its response (spinning, never blocking)."""
+        client = self.node.create_client(srv_type, name)
+        try:
+            self.spin_until(client.service_is_ready, timeout, f'service {name}')
+            future = client.call_async(request if request is not None else srv_type.Request())
+            self.spin_until(future.done, timeout, f'response of service {name}')
+            return future.result()
+        finally:
+            self.node.destroy_client(client)
+
+    def set_parameters(self, node_name: str, values: dict[str, Any],
+                       timeout: float = 10.0) -> list:
+        """Set parameters of a remote node; return its list of SetParametersResult."""
+        from rcl_interfaces.srv import SetParameters
+        request = SetParameters.Request()
+        request.parameters = [Parameter(key, value=value).to_parameter_msg()
+                              for key, value in values.items()]
+        return self.call(SetParameters, f'{node_name}/set_parameters', request, timeout).results
+
+    def get_parameters(self, node_name: str, names: Sequence[str],
+                       timeout: float = 10.0) -> dict[str, Any]:
+        """Return the values of remote parameters ``names`` as Python values."""
+        from rcl_interfaces.srv import GetParameters
+        from rclpy.parameter import parameter_value_to_python
+        request = GetParameters.Request(names=list(names))
+        response = self.call(GetParameters, f'{node_name}/get_parameters', request, timeout)
+        return {name: parameter_value_to_python(value)
+                for name, value in zip(names, response.values)}

@@ -1,0 +1,26 @@
+"""``pulltoy record [--out FILE] [--topics T ...]``: run recorder_node until Ctrl-C."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument('--out', type=Path, default=None,
+                        help='bag to create (default: a new file in bags/)')
+    parser.add_argument('--topics', nargs='+', default=['graph'],
+                        help='topic names, or graph (default) / all to discover them')
+    parser.add_argument('--metadata', default='', help='key=value;... for the run record')
+
+
+def main(args: argparse.Namespace) -> int:
+    from pulltoy_ros.nodes.base import run
+    from pulltoy_ros.nodes.recorder_node import RecorderNode
+    ros_args = ['recorder_node', '--ros-args',
+                '-p', f'topics:=[{", ".join(args.topics)}]']
+    if args.metadata:
+        ros_args += ['-p', f'metadata:={args.metadata}']
+    if args.out is not None:
+        ros_args += ['-p', f'output:={args.out}']
+    return run([RecorderNode], ros_args)

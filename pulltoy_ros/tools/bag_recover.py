@@ -1,0 +1,27 @@
+"""``pulltoy recover BAD.mcap [--out FIXED.mcap]``: rebuild a bag whose writer was killed."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+import sys
+
+from pulltoy_ros.bag.errors import BagError
+from pulltoy_ros.bag.recover import recover
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument('bag', type=Path, help='the truncated .mcap (only read)')
+    parser.add_argument('--out', type=Path, default=None,
+                        help='new bag to write (default: <stem>.recovered.mcap beside it)')
+
+
+def main(args: argparse.Namespace) -> int:
+    try:
+        result = recover(args.bag, args.out)
+    except BagError as error:
+        print(f'pulltoy recover: {error}', file=sys.stderr)
+        return 2
+    print(f'{result.path}: {result.message_count} messages recovered from {args.bag} '
+          f'({result.stopped})')
+    return 0

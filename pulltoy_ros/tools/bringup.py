@@ -1,0 +1,256 @@
+"""
+``pulltoy graph``: bring the node graph up without ``ros2 launch``.
+
+Each node runs as its own OS process with ``--ros-args --params-file <generated>`` (or,
+with ``--composed``, all three in one process on one executor). The bring-up waits until
+the graph is matched, shows one progress tick per finished episode (from
+``learner/episode``), stops after ``--episodes`` and, on Ctrl-C / SIGTERM or at the end,
+stops every child (SIGINT, SIGKILL after a timeout, then ``fastdds shm clean`` if one had
+to be killed) so nothing keeps running and no ``/dev/shm`` file is left behind.
+
+The parameters come from ``config/pulltoy.yaml`` (``--params-file``) with the command
+line's choices written into the node sections of a generated copy, so the same file
+serves ``ros2 run`` and both modes. :func:`run_graph` is the Python entry point.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+from pathlib import Path
+import signal
+import sys
+import tempfile
+import time
+from typing import Any
+
+from pulltoy_ros.core.tasks import Task
+from pulltoy_ros.tools.progress import Progress
+
+NODES = ('sim_node', 'pulltoy_node', 'learner_node')
+COMPOSED_MODULE = 'pulltoy_ros.nodes.composed'
+RECORDER_MODULE = Path(__file__).parents[1] / 'nodes' / 'recorder_node.py'
+
+
+@dataclasses.dataclass
+class GraphOptions:
+    """What one bring-up runs; the CLI flags map one to one."""
+
+    task: str = 'ball_to_goal'
+    episodes: int = 200
+    seed: int = 0                    # sim starts; the learner uses seed + 1
+    mode: str = 'train'              # train | eval | pulltoy
+    table: str = ''                  # Q-table to resume from / save to
+    composed: bool = False
+    lockstep: bool = True
+    params_file: str = ''            # default: the package's config/pulltoy.yaml
+    overrides: dict[str, dict[str, Any]] = dataclasses.field(default_factory=dict)
+    isolated: bool = False           # lease a private ROS_DOMAIN_ID (tests, main job)
+    record: bool = False             # hook: start recorder_node when it exists
+    bag: str = ''                    # recorder output path
+    timeout: float = 600.0           # s for the whole run
+    workdir: str = ''                # generated params and logs (default: a temp dir)
+    progress: bool = True
+
+
+@dataclasses.dataclass
+class GraphResult:
+    """Outcome of one bring-up run."""
+
+    episodes: list[dict[str, Any]]
+    wall: float                      # s from the first step to the last episode
+    discovery: float                 # s from starting the processes to the first step
+    steps: int
+
+    @property
+    def success_rate(self) -> float:
+        return sum(e['success'] for e in self.episodes) / max(len(self.episodes), 1)
+
+    @property
+    def steps_per_second(self) -> float:
+        return self.steps / self.wall if self.wall > 0 else 0.0
+
+    def summary(self) -> str:
+        return (f'{len(self.episodes)} episodes, success {100 * self.success_rate:.1f} %, '
+                f'{self.steps} steps in {self.wall:.2f} s ({self.steps_per_second:.0f} '
+                f'steps/s), graph matched and first step after {self.discovery:.2f} s')
+
+
+def default_params_file() -> Path:
+    """config/pulltoy.yaml of the source tree, else of the installed share directory."""
+    candidates = [Path(__file__).parents[2] / 'config' / 'pulltoy.yaml',
+                  Path(sys.prefix) / 'share' / 'pulltoy_ros' / 'config' / 'pulltoy.yaml']
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        candidates.append(Path(get_package_share_directory('pulltoy_ros')) / 'config'
+                          / 'pulltoy.yaml')
+    except (ImportError, LookupError, OSError, ValueError):
+        pass
+    for candidate in candidates:
+        if candidate.exists():
+            return candidate
+    raise FileNotFoundError(f'no pulltoy.yaml in {", ".join(map(str, candidates))}')
+
+
+def node_parameters(options: GraphOptions) -> dict[str, dict[str, Any]]:
+    """The per-node values the options impose on the params file."""
+    values = {
+        'sim_node': {'lockstep': options.lockstep, 'seed': options.seed,
+                     'scenario': Task.parse(options.task).scenario.value},
+        'pulltoy_node': {},
+        'learner_node': {'task': options.task, 'episodes': options.episodes,
+                         'mode': options.mode, 'table': options.table,
+                         'seed': options.seed + 1},
+    }
+    for node, extra in options.overrides.items():
+        values.setdefault(node, {}).update(extra)
+    return values
+
+
+def write_params_file(options: GraphOptions, path: Path) -> Path:
+    """Copy the params file with the options' values in its node sections."""
+    import yaml
+    source = Path(options.params_file) if options.params_file else default_params_file()
+    document = yaml.safe_load(source.read_text()) or {}
+    for node, values in node_parameters(options).items():
+        section = document.setdefault(node, {}).setdefault('ros__parameters', {})
+        section.update(values)
+    path.write_text(yaml.safe_dump(document, sort_keys=False))
+    return path
+
+
+def episode_record(status) -> dict[str, Any]:
+    """The key/values of a learner/episode DiagnosticStatus as Python values."""
+    record: dict[str, Any] = {}
+    for pair in status.values:
+        if pair.key == 'success':
+            record[pair.key] = pair.value == 'True'
+        elif pair.key in ('episode', 'steps'):
+            record[pair.key] = int(pair.value)
+        elif pair.key in ('return', 'epsilon'):
+            record[pair.key] = float(pair.value)
+        else:
+            record[pair.key] = pair.value
+    return record
+
+
+def _terminate_on_sigterm(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
+def run_graph(options: GraphOptions) -> GraphResult:
+    """Start the graph, run ``options.episodes`` episodes, stop everything; see module doc."""
+    from pulltoy_ros.testing.harness import DomainLease, PROFILE_FILE, RosGraph
+
+    if options.episodes < 1:
+        raise ValueError(f'episodes must be >= 1 for a bring-up run, got {options.episodes}')
+    tmp = None if options.workdir else tempfile.TemporaryDirectory(prefix='pulltoy_graph_')
+    workdir = Path(options.workdir or tmp.name)
+    workdir.mkdir(parents=True, exist_ok=True)
+    params = write_params_file(options, workdir / 'params.yaml')
+    lease = None
+    env = None
+    if not options.isolated:
+        lease = DomainLease(int(os.environ.get('ROS_DOMAIN_ID', '0') or 0), None)
+        env = dict(os.environ)
+        env.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', str(PROFILE_FILE))
+    previous_sigterm = signal.signal(signal.SIGTERM, _terminate_on_sigterm)
+    try:
+        with RosGraph(lease=lease, workdir=workdir, probe_name='pulltoy_bringup', env=env) as graph:
+            return _drive(graph, options, params)
+    finally:
+        signal.signal(signal.SIGTERM, previous_sigterm)
+        if tmp is not None:
+            tmp.cleanup()
+
+
+def _drive(graph, options: GraphOptions, params: Path) -> GraphResult:
+    from diagnostic_msgs.msg import DiagnosticStatus
+    from std_msgs.msg import Float64
+
+    started = time.monotonic()
+    episodes = graph.collect('learner/episode', DiagnosticStatus, qos=100, publishers=0)
+    first_step: list[float] = []
+
+    def on_reward(msg) -> None:
+        if not first_step:
+            first_step.append(time.monotonic())
+
+    reward_sub = graph.node.create_subscription(Float64, 'learner/reward', on_reward, 10)
+    if options.record and RECORDER_MODULE.exists():
+        bag = options.bag or str(Path('bags') / time.strftime('graph_%Y%m%d_%H%M%S'))
+        graph.start('recorder_node', params={'output': bag}, params_file=params)
+    if options.composed:
+        graph.start(COMPOSED_MODULE, params_file=params, wait=False)
+    else:
+        for name in NODES:
+            graph.start(name, params_file=params, wait=False)
+    for name in NODES:
+        graph.wait_for_node(name, timeout=30.0)
+    graph.spin_until(lambda: bool(first_step), 30.0, 'the first step of the graph')
+    graph.node.destroy_subscription(reward_sub)  # the probe should not slow the loop
+    discovery = first_step[0] - started
+    deadline = first_step[0] + options.timeout
+    label = f'{options.task} {"composed" if options.composed else "3 processes"}'
+    with Progress(options.episodes, label) as bar:
+        seen = 0
+        while seen < options.episodes:
+            graph.spin_until(lambda: len(episodes) > seen, max(deadline - time.monotonic(), 0.1),
+                             f'episode {seen + 1} of {options.episodes}')
+            fresh = [episode_record(m) for m in episodes.messages[seen:]]
+            seen = len(episodes)
+            wins = sum(episode_record(m)['success'] for m in episodes.messages)
+            bar.update(len(fresh), f'success {100 * wins / seen:.0f} %')
+    wall = time.monotonic() - first_step[0]
+    records = [episode_record(m) for m in episodes.messages[:options.episodes]]
+    return GraphResult(records, wall, discovery, sum(r['steps'] for r in records))
+
+
+def run_main_job(out: str | os.PathLike = 'out/main', episodes: int = 200) -> GraphResult:
+    """The README's main-job part: a short lockstep ``ball_to_goal`` learning run."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    options = GraphOptions(task='ball_to_goal', episodes=episodes, isolated=True,
+                           table=str(out / 'graph_ball_to_goal.npz'), workdir=str(out / 'graph'))
+    result = run_graph(options)
+    print(f'node graph (lockstep, 3 processes): {result.summary()}')
+    return result
+
+
+# -- CLI verb ---------------------------------------------------------------------------
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    defaults = GraphOptions()
+    parser.add_argument('--task', default=defaults.task,
+                        choices=[t.value for t in Task], help='learning task')
+    parser.add_argument('--episodes', type=int, default=defaults.episodes)
+    parser.add_argument('--seed', type=int, default=defaults.seed)
+    parser.add_argument('--mode', default=defaults.mode, choices=['train', 'eval', 'pulltoy'])
+    parser.add_argument('--table', default='', help='Q-table .npz to resume from and save to')
+    parser.add_argument('--composed', action='store_true',
+                        help='all nodes in one process on one executor')
+    parser.add_argument('--realtime', action='store_true', help='real time instead of lockstep')
+    parser.add_argument('--params-file', default='', help='default: config/pulltoy.yaml')
+    parser.add_argument('--isolated', action='store_true',
+                        help='private ROS_DOMAIN_ID, localhost only (as the tests)')
+    parser.add_argument('--record', action=argparse.BooleanOptionalAction, default=False,
+                        help='also start recorder_node (when installed)')
+    parser.add_argument('--bag', default='', help='recorder output path')
+    parser.add_argument('--timeout', type=float, default=defaults.timeout)
+    parser.add_argument('--workdir', default='', help='keep generated params and logs here')
+
+
+def main(args: argparse.Namespace) -> int:
+    options = GraphOptions(
+        task=args.task, episodes=args.episodes, seed=args.seed, mode=args.mode,
+        table=args.table, composed=args.composed, lockstep=not args.realtime,
+        params_file=args.params_file, isolated=args.isolated, record=args.record,
+        bag=args.bag, timeout=args.timeout, workdir=args.workdir)
+    try:
+        result = run_graph(options)
+    except KeyboardInterrupt:
+        print('interrupted: every node stopped', file=sys.stderr)
+        return 130
+    print(result.summary())
+    return 0

@@ -1,0 +1,35 @@
+"""``pulltoy compare``: Fig 1.2, time to catch over initial angle x distance, both laws."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from pulltoy_ros.tools import experiments
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument('--json', type=Path, help='write the grid and times here')
+    parser.add_argument('--png', type=Path, default=Path('out/compare_heatmap.png'),
+                        help='heatmap of Thruster - Pulltoy (default: %(default)s)')
+    parser.add_argument('--quick', action='store_true',
+                        help='13 angles x 5 distances instead of 19 x 12')
+    parser.add_argument('--time-limit', type=float, default=experiments.TIME_LIMIT,
+                        help='s; a later catch counts as none (default: %(default)s)')
+
+
+def main(args: argparse.Namespace) -> int:
+    grid = experiments.grid(args.quick)
+    result = experiments.compare(*grid, time_limit=args.time_limit)
+    print(f"Pulltoy faster than Thruster (A = {result['thruster_gain']:g}) in "
+          f"{100 * result['pulltoy_faster_fraction']:.1f} % of cells, tie in "
+          f"{100 * result['tie_fraction']:.1f} %")
+    print(f"Pulltoy faster than Thruster at its best A per cell in "
+          f"{100 * result['pulltoy_faster_than_best_thruster_fraction']:.1f} %, tie in "
+          f"{100 * result['tie_with_best_thruster_fraction']:.1f} %")
+    args.png.parent.mkdir(parents=True, exist_ok=True)
+    experiments.plot_compare(result, args.png)
+    print(f'wrote {args.png}')
+    if args.json:
+        experiments.write_json(result, args.json)
+    return 0

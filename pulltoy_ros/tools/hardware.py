@@ -1,0 +1,29 @@
+"""``pulltoy hardware``: the Fig 1.2 grid on robots of other wheel separation and speed."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from pulltoy_ros.tools import experiments
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument('--json', type=Path, help='write the per-robot results here')
+    parser.add_argument('--png', type=Path, default=Path('out/hardware.png'),
+                        help='bar chart of mean times (default: %(default)s)')
+    parser.add_argument('--quick', action='store_true',
+                        help='13 angles x 5 distances instead of 19 x 12')
+
+
+def main(args: argparse.Namespace) -> int:
+    result = experiments.hardware(*experiments.grid(args.quick))
+    for row in result['robots']:
+        means = ', '.join(f'{name} {mean:.3f} s' for name, mean in row['mean_s'].items())
+        print(f"{row['robot']['name']}: mean time to catch: {means}")
+    args.png.parent.mkdir(parents=True, exist_ok=True)
+    experiments.plot_hardware(result, args.png)
+    print(f'wrote {args.png}')
+    if args.json:
+        experiments.write_json(result, args.json)
+    return 0

@@ -1,0 +1,86 @@
+"""
+``pulltoy train``: vectorized Q-learning; writes the Q-table and its learning curve.
+
+Every :class:`~pulltoy_ros.core.args.LearnerArgs` field is a flag (``--epsilon-start``).
+The table goes to ``--out`` (``.npz``), the curve (per-episode return, success, steps and
+the greedy evaluations) to the same name with ``.curve.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+from pathlib import Path
+import typing
+
+from pulltoy_ros.core.args import LearnerArgs
+from pulltoy_ros.core.errors import PulltoyError
+from pulltoy_ros.core.qtable import save_table
+from pulltoy_ros.core.trainer import train
+from pulltoy_ros.tools.progress import Progress
+
+CHOICES = {'task': ('ball', 'ball_to_goal', 'offense', 'defense'),
+           'actions': ('uneven', 'even', 'fine'), 'init': ('zero', 'pulltoy')}
+
+
+def add_learner_arguments(parser: argparse.ArgumentParser) -> None:
+    """One ``--flag`` per LearnerArgs field, with its default and help text."""
+    hints = typing.get_type_hints(LearnerArgs)
+    for field in dataclasses.fields(LearnerArgs):
+        flag = '--' + field.name.replace('_', '-')
+        hint = hints[field.name]
+        help_text = field.metadata.get('help', '') + ' (default: %(default)s)'
+        if typing.get_origin(hint) is tuple:
+            parser.add_argument(flag, type=float, nargs='+', default=list(field.default),
+                                help=help_text)
+        else:
+            parser.add_argument(flag, type=hint, default=field.default, help=help_text,
+                                choices=CHOICES.get(field.name))
+
+
+def learner_args(namespace: argparse.Namespace) -> LearnerArgs:
+    values = {f.name: getattr(namespace, f.name) for f in dataclasses.fields(LearnerArgs)}
+    values.update(ball_edges=tuple(values['ball_edges']),
+                  goal_edges=tuple(values['goal_edges']))
+    return LearnerArgs(**values)
+
+
+def curve_path(table_path: Path) -> Path:
+    return table_path.with_suffix('.curve.json')
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_learner_arguments(parser)
+    parser.add_argument('--out', type=Path, default=Path('q.npz'),
+                        help='Q-table file to write (default: %(default)s)')
+    parser.add_argument('--target-success', type=float, default=None,
+                        help='stop at the first greedy evaluation reaching this success rate')
+
+
+def main(args: argparse.Namespace) -> int:
+    try:
+        config = learner_args(args)
+    except PulltoyError as error:
+        print(f'pulltoy train: error: {error}')
+        return 2
+    with Progress(config.episodes, f'train {config.task}/{config.actions}/{config.init}') as bar:
+        def on_progress(episodes, evaluation):
+            extra = '' if evaluation is None else f'greedy success {evaluation.success_rate:.3f}'
+            bar.update(episodes - bar.done, extra)
+        result = train(config, target_success=args.target_success, on_progress=on_progress)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    episodes = len(result.returns)
+    save_table(args.out, result.table, config, episodes=episodes)
+    curve = curve_path(args.out)
+    temporary = curve.with_name(curve.name + '.tmp')
+    temporary.write_text(json.dumps({'args': dataclasses.asdict(config), **result.curve()}))
+    os.replace(temporary, curve)
+    final = result.evaluations[-1]
+    print(f'{episodes} episodes, {result.robot_steps} robot-steps in {result.wall_seconds:.2f} s '
+          f'({result.steps_per_second / 1e6:.2f} M steps/s; initial table '
+          f'{result.init_seconds:.2f} s); greedy success {final.success_rate:.3f} over '
+          f'{config.eval_starts} fixed starts')
+    print(f'wrote {args.out} and {curve}')
+    return 0

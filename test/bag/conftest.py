@@ -1,0 +1,46 @@
+"""Shared fixtures of the bag tests: small in-process runs written as bags."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pulltoy_ros.bag.trajectory import Episode, write_trajectory
+from pulltoy_ros.core.control import pulltoy
+from pulltoy_ros.core.world import BALL_X, BALL_Y, Scenario, World, WorldConfig
+from pulltoy_ros.testing.fixtures import ros_domain, ros_graph  # noqa: F401
+
+TALKER = str(Path(__file__).with_name('talker.py'))
+
+
+def chase_episodes(count: int, seed: int = 0, max_steps: int = 120,
+                   scenario: Scenario = Scenario.RANDOM) -> list[Episode]:
+    """Pulltoy-to-ball episodes of the core, with a reward of 1 per step once caught."""
+    config = WorldConfig()
+    world = World(config)
+    rng = np.random.default_rng(seed)
+    episodes = []
+    for number in range(count):
+        world.reset(rng, scenario)
+        states, angles, rewards = [world.state[:, 0].copy()], [], []
+        for _ in range(max_steps):
+            if world.caught()[0]:
+                break
+            phi = world.bearing_from_front(world.state[BALL_X], world.state[BALL_Y])
+            world.step(*pulltoy(phi, config.max_wheel_speed, 1.0))
+            states.append(world.state[:, 0].copy())
+            angles.append(float(phi[0]))
+            rewards.append(float(world.caught()[0]))
+        episodes.append(Episode(np.array(states), np.array(angles), np.array(rewards),
+                                {'success': bool(world.caught()[0]), 'controller': 'pulltoy',
+                                 'episode': number}))
+    return episodes
+
+
+@pytest.fixture
+def chase_bag(tmp_path) -> tuple[Path, list[Episode]]:
+    episodes = chase_episodes(4)
+    path = write_trajectory(tmp_path / 'chase.mcap', episodes, metadata={'task': 'ball'})
+    return path, episodes

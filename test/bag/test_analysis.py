@@ -1,0 +1,117 @@
+"""``pulltoy analyze`` gives the in-process experiments' numbers from their bags."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from pulltoy_ros.bag.analysis import analyze_bag
+from pulltoy_ros.bag.report import write_report
+from pulltoy_ros.bag.trajectory import Episode, write_trajectory
+from pulltoy_ros.core.chase import run_until_catch
+from pulltoy_ros.core.world import Scenario, World, WorldConfig
+from pulltoy_ros.tools import experiments
+from pulltoy_ros.tools.cli import main as cli
+
+
+def test_episodes_time_to_catch_and_learning_curve_match_the_run(chase_bag):
+    path, episodes = chase_bag
+    run = analyze_bag(path)
+    period = WorldConfig().control_period
+    assert [e.steps for e in run.episodes] == [len(e.states) - 1 for e in episodes]
+    for track, episode in zip(run.episodes, episodes):
+        np.testing.assert_allclose(track.states, episode.states, atol=1e-12)
+        if episode.info['success']:
+            assert track.time_to_catch == pytest.approx((len(episode.states) - 1) * period,
+                                                        abs=1e-9)
+        assert track.success == episode.info['success']
+        assert track.episode_return == pytest.approx(episode.rewards.sum())
+        assert track.info['task'] == 'ball' and track.info['controller'] == 'pulltoy'
+    assert [row['episode'] for row in run.learning] == [0, 1, 2, 3]
+    assert not run.warnings
+
+
+def test_a_still_episode_counts_its_steps(tmp_path):
+    config = WorldConfig()
+    world = World(config)
+    world.reset(np.random.default_rng(3), Scenario.RANDOM)
+    path = write_trajectory(tmp_path / 'one.mcap', [Episode(np.repeat(world.state.T, 5, 0))])
+    run = analyze_bag(path)
+    assert len(run.episodes) == 1 and run.episodes[0].complete
+    assert run.episodes[0].steps == 4
+
+
+def moving_ball_bag(tmp_path):
+    """The Fig 1.1(b) experiment in-process, and its trajectories written as one bag."""
+    config = WorldConfig()
+    reference = experiments.moving_ball(config=config)
+    episodes = []
+    for name, law, gain in (('pulltoy', 'pulltoy', experiments.PULLTOY_GAIN),
+                            ('thruster', 'thruster', experiments.THRUSTER_GAIN)):
+        world = World(config)
+        world.reset(np.random.default_rng(0), Scenario.GIVEN,
+                    placement=experiments.MOVING_BALL_START)
+        chase = run_until_catch(world, experiments.law_controller(
+            law, config.max_wheel_speed, gain), experiments.TIME_LIMIT, record=True)
+        episodes.append(Episode(chase.trajectory[:, :, 0], info={
+            'controller': name, 'gain': gain, 'success': not np.isnan(chase.catch_time[0])}))
+    path = write_trajectory(tmp_path / 'fig1_1b.mcap', episodes, config,
+                            {'experiment': 'fig1_1b'})
+    return path, reference
+
+
+def test_moving_ball_bag_gives_the_in_process_catch_times(tmp_path):
+    path, reference = moving_ball_bag(tmp_path)
+    run = analyze_bag(path)
+    times = {e.info['controller']: e.time_to_catch for e in run.episodes}
+    assert times['pulltoy'] == pytest.approx(reference['pulltoy']['catch_s'], abs=1e-9)
+    assert times['thruster'] == pytest.approx(reference['thruster']['catch_s'], abs=1e-9)
+
+
+def fig1_2_bag(tmp_path, angles, distances):
+    config = WorldConfig()
+    episodes = []
+    for law, gain in (('pulltoy', experiments.PULLTOY_GAIN),
+                      ('thruster', experiments.THRUSTER_GAIN)):
+        world = experiments.grid_world(config, angles, distances)
+        chase = run_until_catch(world, experiments.law_controller(
+            law, config.max_wheel_speed, gain), 3.0, record=True)
+        cells = [(a, d) for a in angles for d in distances]
+        for index, (angle, distance) in enumerate(cells):
+            episodes.append(Episode(chase.trajectory[:, :, index], info={
+                'controller': law, 'cell_angle': angle, 'cell_distance': distance}))
+    return write_trajectory(tmp_path / 'fig1_2.mcap', episodes, config,
+                            {'experiment': 'fig1_2'})
+
+
+def test_fig1_2_time_differences_match_the_in_process_grid(tmp_path):
+    angles, distances = (0.0, 90.0, 180.0), (0.3, 0.6)
+    path = fig1_2_bag(tmp_path, angles, distances)
+    config = WorldConfig()
+    pulltoy = experiments.grid_times(config, 'pulltoy', [experiments.PULLTOY_GAIN], angles,
+                                     distances, 3.0)[0]
+    thruster = experiments.grid_times(config, 'thruster', [experiments.THRUSTER_GAIN], angles,
+                                      distances, 3.0)[0]
+    out = tmp_path / 'report'
+    write_report([analyze_bag(path)], [], out, [path])
+    figure = json.loads((out / 'report.json').read_text())['figures']['fig1_2']
+    assert figure['angles_deg'] == list(angles) and figure['distances_m'] == list(distances)
+    np.testing.assert_allclose(np.array(figure['time_difference_s'], dtype=float),
+                               thruster - pulltoy, atol=1e-6)
+    assert (out / 'fig1_2.png').stat().st_size > 0
+
+
+def test_analyze_cli_writes_markdown_json_and_every_paper_figure(tmp_path, chase_bag):
+    fig1_1b, _ = moving_ball_bag(tmp_path)
+    fig1_2 = fig1_2_bag(tmp_path, (0.0, 180.0), (0.4,))
+    out = tmp_path / 'report'
+    assert cli(['analyze', str(fig1_1b), str(fig1_2), str(chase_bag[0]), '--out', str(out)]) == 0
+    report = json.loads((out / 'report.json').read_text())
+    assert set(report['figures']) == {'fig1_1b', 'fig1_2'}
+    assert len(report['bags']) == 3 and not report['errors']
+    for name in ('fig1_1b.png', 'fig1_2.png', 'report.md', 'field_02_chase.png',
+                 'learning_02_chase.png'):
+        assert (out / name).stat().st_size > 0
+    assert 'Fig 1.1(b) from bags' in (out / 'report.md').read_text()

@@ -1,0 +1,151 @@
+"""The controller experiments' outputs: JSON shape, nulls, PNGs, fractions, obvious cells."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from pulltoy_ros.core.errors import ConfigError
+from pulltoy_ros.core.world import WorldConfig
+from pulltoy_ros.tools import cli, experiments
+
+PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
+CONFIG = WorldConfig()
+
+
+@pytest.fixture(scope='module')
+def compare_json(tmp_path_factory):
+    out = tmp_path_factory.mktemp('compare')
+    assert cli.main(['compare', '--quick', '--json', str(out / 'grid.json'),
+                     '--png', str(out / 'heatmap.png')]) == 0
+    return json.loads((out / 'grid.json').read_text()), out
+
+
+def test_compare_json_has_the_documented_shape(compare_json):
+    result, _ = compare_json
+    angles, distances = result['angles_deg'], result['distances_m']
+    assert len(angles) >= 13 and angles[0] == 0.0 and angles[-1] == 180.0
+    assert len(distances) >= 5 and distances[0] == 0.1 and distances[-1] == 1.2
+    for key in ('pulltoy_s', 'thruster_s', 'thruster_best_s', 'thruster_best_gain',
+                'pulltoy_best_s'):
+        assert len(result[key]) == len(angles), key
+        assert all(len(row) == len(distances) for row in result[key]), key
+
+
+def test_compare_fractions_are_in_unit_interval(compare_json):
+    result, _ = compare_json
+    for key in ('pulltoy_faster_fraction', 'tie_fraction',
+                'pulltoy_faster_than_best_thruster_fraction', 'tie_with_best_thruster_fraction'):
+        assert 0.0 <= result[key] <= 1.0, key
+    assert result['pulltoy_faster_fraction'] + result['tie_fraction'] <= 1.0 + 1e-12
+    assert all(0.0 <= f <= 1.0 for f in result['pulltoy_faster_fraction_by_gain'])
+
+
+def test_best_thruster_is_never_slower_than_the_default(compare_json):
+    result, _ = compare_json
+    best = experiments.to_array(result['thruster_best_s'])
+    default = experiments.to_array(result['thruster_s'])
+    assert np.all(np.isnan(default) | (best <= default))
+
+
+def test_compare_heatmap_is_a_png(compare_json):
+    _, out = compare_json
+    assert (out / 'heatmap.png').read_bytes()[:8] == PNG_MAGIC
+
+
+def test_ball_straight_ahead_is_caught_by_both_at_distance_over_speed(compare_json):
+    result, _ = compare_json
+    row = result['angles_deg'].index(0.0)
+    for column, distance in enumerate(result['distances_m']):
+        # The front edge must close the gap to the catch distance, at top speed.
+        travel = distance - CONFIG.robot_half_size - CONFIG.catch_distance
+        expected = max(travel, 0.0) / CONFIG.max_wheel_speed
+        for key in ('pulltoy_s', 'thruster_s'):
+            time = result[key][row][column]
+            assert time is not None, f'{key} at {distance} m'
+            assert time == pytest.approx(expected, abs=CONFIG.control_period + 1e-9), key
+
+
+def test_a_catch_beyond_the_time_limit_is_null(tmp_path):
+    path = tmp_path / 'grid.json'
+    assert cli.main(['compare', '--quick', '--time-limit', '0.3', '--json', str(path),
+                     '--png', str(tmp_path / 'heatmap.png')]) == 0
+    result = json.loads(path.read_text())
+    far = result['distances_m'].index(1.2)
+    assert all(row[far] is None for row in result['pulltoy_s'])
+    assert result['pulltoy_s'][0][0] is not None
+    assert result['pulltoy_misses'] > 0
+    assert 'NaN' not in path.read_text()
+
+
+def test_moving_ball_both_laws_catch_from_the_same_start(tmp_path):
+    assert cli.main(['moving-ball', '--png', str(tmp_path / 'm.png'),
+                     '--json', str(tmp_path / 'm.json')]) == 0
+    result = json.loads((tmp_path / 'm.json').read_text())
+    start = result['placement']
+    for name in ('pulltoy', 'thruster', 'thruster_low_gain'):
+        run = result[name]
+        assert run['catch_s'] is not None and run['catch_s'] > 0, name
+        assert run['robot_xy'][0] == [start['robot_x'], start['robot_y']]
+        assert run['ball_xy'][0] == [start['ball_x'], start['ball_y']]
+        steps = round(run['catch_s'] / CONFIG.control_period)
+        assert len(run['robot_xy']) == steps + 1, 'trajectory is cut at the catch'
+    assert (tmp_path / 'm.png').read_bytes()[:8] == PNG_MAGIC
+
+
+def test_hardware_reports_every_robot(tmp_path):
+    assert cli.main(['hardware', '--quick', '--json', str(tmp_path / 'h.json'),
+                     '--png', str(tmp_path / 'h.png')]) == 0
+    result = json.loads((tmp_path / 'h.json').read_text())
+    assert len(result['robots']) >= 3
+    separations = {row['robot']['wheel_separation'] for row in result['robots']}
+    speeds = {row['robot']['max_wheel_speed'] for row in result['robots']}
+    assert len(separations) >= 3 and len(speeds) >= 3
+    for row in result['robots']:
+        assert row['thruster_tuned_gain'] in result['thruster_gains']
+        assert row['mean_s']['thruster_tuned'] <= row['mean_s']['thruster_default'] + 1e-12
+        for fraction in row['pulltoy_default_faster_fraction'].values():
+            assert 0.0 <= fraction <= 1.0
+    assert (tmp_path / 'h.png').read_bytes()[:8] == PNG_MAGIC
+
+
+def test_run_controller_experiments_writes_report_and_pictures(tmp_path):
+    report = experiments.run_controller_experiments(tmp_path / 'out', quick=True)
+    out = tmp_path / 'out'
+    for name in ('moving_ball.png', 'compare_heatmap.png', 'hardware.png'):
+        assert (out / name).read_bytes()[:8] == PNG_MAGIC, name
+    assert json.loads((out / 'report.json').read_text())['quick'] is True
+    text = (out / 'report.md').read_text()
+    assert 'Fig 1.2' in text and 'compare_heatmap.png' in text
+    assert set(report) == {'quick', 'moving_ball', 'compare', 'hardware'}
+
+
+def test_grid_world_places_robot_and_ball_at_the_cell_angle():
+    world = experiments.grid_world(CONFIG, [0.0, 90.0, 180.0], [0.5])
+    angles = world.bearing_from_centre(0.25, 0.0)
+    np.testing.assert_allclose(angles, [0.0, math.pi / 2, math.pi], atol=1e-12)
+
+
+@pytest.mark.parametrize('distance, match', [
+    (1.5, 'grid distance 1.5 m does not fit'),
+    (0.05, 'grid distance 0.05 m: the ball touches'),
+])
+def test_grid_that_does_not_fit_is_refused(distance, match):
+    with pytest.raises(ConfigError, match=match):
+        experiments.grid_world(CONFIG, [0.0], [distance])
+
+
+def test_unknown_law_is_refused():
+    with pytest.raises(ConfigError, match="unknown law 'rocket'"):
+        experiments.law_controller('rocket', 1.0, 1.0)
+
+
+def test_faster_fraction_counts_a_miss_as_never_faster():
+    first = np.array([[1.0, np.nan, 2.0, np.nan]])
+    second = np.array([[2.0, 1.0, 2.0, np.nan]])
+    assert experiments.faster_fraction(first, second) == 0.25
+    assert experiments.faster_fraction(second, first) == 0.25
+    assert experiments.tie_fraction(first, second) == 0.5
