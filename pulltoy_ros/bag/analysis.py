@@ -116,7 +116,7 @@ def _find(path: Path, recorded: dict[str, Any], wanted: str) -> str | None:
 
 
 def world_config(path: Path, metadata: dict[str, str]) -> WorldConfig:
-    """The run's WorldConfig from its metadata record (defaults when the bag has none)."""
+    """Return the run's WorldConfig from its metadata record (defaults if it has none)."""
     text = metadata.get('world_config')
     if not text:
         return WorldConfig()
@@ -253,8 +253,12 @@ def analyze_bag(path: str | os.PathLike) -> RunAnalysis:
         track = EpisodeTrack(number=len(episodes), info=info, complete=complete or not ends,
                              stamps=robot['stamp'][lo:hi], states=states[lo:hi])
         episodes.append(measure(track, config))
-    learning = [{'episode': int(_number(v.get('episode')) or i), 'return': _number(v.get('return')),
-                 'steps': _number(v.get('steps')), 'success': is_true(v.get('success'))}
-                for i, (_, v) in enumerate(ends)]
+    learning = []
+    for index, (_, values) in enumerate(ends):
+        number = _number(values.get('episode'))
+        learning.append({'episode': index if number is None else int(number),
+                         'return': _number(values.get('return')),
+                         'steps': _number(values.get('steps')),
+                         'success': is_true(values.get('success'))})
     return RunAnalysis(path, metadata, config, message_count, counts, episodes, learning,
                        warnings)

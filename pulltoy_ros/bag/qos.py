@@ -10,9 +10,8 @@ from __future__ import annotations
 
 from typing import Any, TYPE_CHECKING
 
-import yaml
-
 from pulltoy_ros.bag.errors import BagError
+import yaml
 
 if TYPE_CHECKING:
     from rclpy.qos import QoSProfile
@@ -27,7 +26,7 @@ RECORDING_DEPTH = 1000
 
 
 def default_profile(durability: str = 'volatile', depth: int = 10) -> dict[str, Any]:
-    """A reliable keep-last profile with infinite durations (what the graph's nodes use)."""
+    """Return a reliable keep-last profile with infinite durations (as the graph uses)."""
     return {'history': 'keep_last', 'depth': depth, 'reliability': 'reliable',
             'durability': durability, 'deadline': dict(INFINITE), 'lifespan': dict(INFINITE),
             'liveliness': 'automatic', 'liveliness_lease_duration': dict(INFINITE),
@@ -43,7 +42,7 @@ def _duration(duration: Any) -> dict[str, int]:
 
 
 def profile_from_qos(qos: QoSProfile) -> dict[str, Any]:
-    """The metadata dict of an rclpy ``QoSProfile`` (e.g. a publisher's endpoint info)."""
+    """Return the metadata dict of an rclpy ``QoSProfile`` (a publisher's endpoint info)."""
     return {'history': qos.history.name.lower(), 'depth': int(qos.depth),
             'reliability': qos.reliability.name.lower(),
             'durability': qos.durability.name.lower(),
@@ -80,7 +79,7 @@ def load(text: str, where: str = 'offered_qos_profiles') -> list[dict[str, Any]]
 
 def subscription_qos(profiles: list[dict[str, Any]]) -> QoSProfile:
     """
-    A profile that matches every offered one, as rosbag2's recorder adapts its own.
+    Return a profile that matches every offered one, as rosbag2's recorder adapts its own.
 
     Reliable only if every publisher is reliable, transient local only if every publisher
     is, and a deep keep-last queue.
@@ -96,7 +95,7 @@ def subscription_qos(profiles: list[dict[str, Any]]) -> QoSProfile:
 
 
 def publisher_qos(profiles: list[dict[str, Any]]) -> QoSProfile:
-    """The profile a player offers for a recorded topic: the first recorded one, deeper."""
+    """Return the profile a player offers for a recorded topic: the first one, deeper."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     first = profiles[0] if profiles else default_profile()
     best_effort = first['reliability'] == 'best_effort'

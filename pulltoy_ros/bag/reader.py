@@ -106,7 +106,7 @@ class BagReader:
         self._metadata: dict[str, dict[str, str]] = {}
         self._statistics: Any = None
 
-    def open(self) -> BagReader:
+    def open(self) -> BagReader:  # noqa: A003 - rosbags' reader shape
         check_mcap_file(self.path)
         self._stream = self.path.open('rb')
         try:
@@ -206,7 +206,7 @@ class BagReader:
     # -- chunks -----------------------------------------------------------------------
 
     def _read_chunk(self, index: Any) -> tuple[bytes, bytes]:
-        """The decompressed records of one chunk and the raw message-index bytes after it."""
+        """Return one chunk's decompressed records and the message-index bytes after it."""
         self._stream.seek(index.chunk_start_offset)
         raw = self._stream.read(index.chunk_length + index.message_index_length)
         if len(raw) < index.chunk_length + index.message_index_length:
@@ -295,7 +295,7 @@ class BagReader:
                 if np.any(starts > len(data) - MESSAGE_HEADER_SIZE) or \
                         np.any(data[starts] != MESSAGE_OPCODE):
                     raise BagError(f'{self.path}: message index of {wanted[channel].topic} '
-                                   'points outside its chunk\'s messages')
+                                   "points outside its chunk's messages")
                 lengths = np.zeros(len(starts), np.int64)
                 for byte in range(8):
                     lengths |= data[starts + 1 + byte].astype(np.int64) << (8 * byte)

@@ -33,7 +33,7 @@ class Recovery(NamedTuple):
 
 
 def recovered_path(source: Path) -> Path:
-    """Default output: ``<stem>.recovered.mcap`` next to the input (a new name if taken)."""
+    """Return the default output ``<stem>.recovered.mcap`` beside the input (new if taken)."""
     candidate = source.with_name(f'{source.stem}.recovered.mcap')
     counter = 1
     while candidate.exists():

@@ -47,7 +47,7 @@ def _drawn(episodes: list[EpisodeTrack]) -> list[EpisodeTrack]:
 
 
 def _cut(track: EpisodeTrack) -> np.ndarray:
-    """The states up to the catch (all of them if never caught)."""
+    """Return the states up to the catch (all of them if never caught)."""
     if track.time_to_catch is None:
         return track.states
     last = int(np.searchsorted(track.stamps - track.stamps[0],
@@ -215,7 +215,8 @@ def _episode_table(run: RunAnalysis) -> list[str]:
                      f'{_fmt(e.path_length)} | {_fmt(e.smoothness)} | {_fmt(e.offense_angle)} | '
                      f'{_fmt(e.defense_angle)} |')
     if len(shown) < len(run.episodes):
-        lines.append(f'\n({len(run.episodes) - len(shown)} episodes not shown; all in report.json)')
+        hidden = len(run.episodes) - len(shown)
+        lines.append(f'\n({hidden} episodes not shown; all are in report.json)')
     return lines
 
 
@@ -245,10 +246,11 @@ def write_report(runs: list[RunAnalysis], errors: list[dict[str, str]], out: Pat
             plot_learning(run.learning, target(figures['learning']), f'{run.path.name}: learning')
         entry['figures'] = figures
         report['bags'].append(entry)
-        md += [f'## {run.path}', '', f"- messages: {run.message_count}; complete episodes: "
+        labels = {k: v for k, v in run.metadata.items() if k != 'world_config'}
+        md += [f'## {run.path}', '', f'- messages: {run.message_count}; complete episodes: '
                f"{entry['episodes']}; success rate: {_fmt(entry['success_rate'])}; mean time "
                f"to catch: {_fmt(entry['mean_time_to_catch'])} s",
-               f'- run metadata: {json.dumps({k: v for k, v in run.metadata.items() if k != "world_config"})}']
+               f'- run metadata: {json.dumps(labels)}']
         md += [f'- warning: {w}' for w in run.warnings]
         md += ['', *_episode_table(run), '', f"![field]({figures['field']})"]
         if 'learning' in figures:

@@ -27,7 +27,8 @@ _FIELD_TYPE = re.compile(r'(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+')
 _PRIMITIVES = frozenset({
     'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16', 'uint16',
     'int32', 'uint32', 'int64', 'uint64', 'string'})
-_NAME = re.compile(r'^([a-zA-Z][a-zA-Z0-9_]*)/(?:([a-zA-Z][a-zA-Z0-9_]*)/)?([a-zA-Z][a-zA-Z0-9_]*)$')
+_ROS_NAME = r'[a-zA-Z][a-zA-Z0-9_]*'
+_NAME = re.compile(rf'^({_ROS_NAME})/(?:({_ROS_NAME})/)?({_ROS_NAME})$')
 
 
 def share_dirs() -> list[Path]:
@@ -71,7 +72,7 @@ def dependencies(text: str, package: str) -> list[str]:
 
 @functools.lru_cache(maxsize=None)
 def message_definition(type_name: str) -> str:
-    """The complete ``ros2msg`` text rosbag2 writes for ``type_name`` (``pkg/msg/Type``)."""
+    """Return the complete ``ros2msg`` text rosbag2 writes for ``type_name``."""
     seen: set[str] = set()
 
     def append(name: str) -> str:
@@ -89,7 +90,7 @@ def message_definition(type_name: str) -> str:
 
 @functools.lru_cache(maxsize=None)
 def type_hash(type_name: str) -> str:
-    """The ``RIHS01_...`` hash of ``type_name`` from the package's type description."""
+    """Return the ``RIHS01_...`` hash of ``type_name`` from its type description."""
     path = definition_file(type_name, '.json')
     try:
         hashes = json.loads(path.read_text())['type_hashes']

@@ -29,14 +29,14 @@ LATCHED_TOPICS = (GOAL_POSE, OWN_GOAL_POSE)
 
 
 def absolute(name: str, namespace: str = '/') -> str:
-    """The fully qualified name of a graph topic in ``namespace``."""
+    """Return the fully qualified name of a graph topic in ``namespace``."""
     if name.startswith('/'):
         return name
     return namespace.rstrip('/') + '/' + name
 
 
 def matches(recorded: str, wanted: str) -> bool:
-    """True if a recorded (absolute, maybe namespaced) topic is the graph's ``wanted``."""
+    """Tell whether a recorded (absolute, maybe namespaced) topic is the graph's ``wanted``."""
     if wanted.startswith('/'):
         return recorded == wanted
     return recorded == wanted or recorded.endswith('/' + wanted)

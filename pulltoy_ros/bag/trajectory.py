@@ -45,7 +45,7 @@ class Episode(NamedTuple):
 
 
 def run_metadata(config: WorldConfig, **values: Any) -> dict[str, str]:
-    """The ``pulltoy`` metadata record: the world's constants plus ``values`` as text."""
+    """Return the ``pulltoy`` metadata record: world constants plus ``values`` as text."""
     metadata = {'world_config': json.dumps(dataclasses.asdict(config))}
     metadata.update({key: str(value) for key, value in values.items()})
     return metadata
@@ -60,7 +60,7 @@ def _text(value: Any) -> str:
 
 
 def episode_status(info: dict[str, Any]) -> Any:
-    """The ``learner/episode`` DiagnosticStatus of an episode's key/values."""
+    """Return the ``learner/episode`` DiagnosticStatus of an episode's key/values."""
     from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
     return DiagnosticStatus(level=DiagnosticStatus.OK, name='learner',
                             message='episode finished',

@@ -32,7 +32,7 @@ DEFAULT_FLUSH_PERIOD_NS = 1_000_000_000
 
 
 def new_bag_path(directory: str | os.PathLike, stem: str = 'run') -> Path:
-    """A path ``directory/<stem>_<UTC time>.mcap`` that does not exist yet."""
+    """Return a path ``directory/<stem>_<UTC time>.mcap`` that does not exist yet."""
     folder = Path(directory)
     folder.mkdir(parents=True, exist_ok=True)
     base = f'{stem}_{datetime.datetime.now(datetime.timezone.utc):%Y%m%d_%H%M%S}'
@@ -70,7 +70,7 @@ class BagWriter:
 
     # -- lifecycle --------------------------------------------------------------------
 
-    def open(self) -> BagWriter:
+    def open(self) -> BagWriter:  # noqa: A003 - rosbags' writer shape
         try:
             # O_EXCL: refuse, atomically, to write over a file that exists.
             fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)

@@ -10,8 +10,11 @@ Usage (one control period per call; ``state`` is the (9,) or (9, 1) world state 
     if result.done:                 # agent.last_episode holds the EpisodeResult
         reset_the_sim()             # the next step() starts a new episode
 
-``step`` computes the discrete state and the reward of the period that led to ``state``,
-applies eq. (1.3) to the previous transition (train mode), then picks the next action.
+``step`` computes the discrete state and the reward of the period that led to ``state``;
+when the discrete state changed (or the episode ended) it applies eq. (1.3) to the
+decision that just ended (train mode) and picks a new action, else it holds the action
+(see "Decisions" in :mod:`pulltoy_ros.core.qlearning`). The angle is recomputed from the
+held action every step (an uneven offset follows the ball).
 When the episode ends (terminated or truncated) it returns ``done=True`` and angle 0.0,
 and takes no action. It calls the same functions as the batched trainer
 (:mod:`pulltoy_ros.core.qlearning`, :mod:`pulltoy_ros.core.episodes`), so an agent driving
@@ -34,7 +37,7 @@ from pulltoy_ros.core.args import LearnerArgs
 from pulltoy_ros.core.control import require_finite
 from pulltoy_ros.core.episodes import EpisodeTracker, Problem
 from pulltoy_ros.core.errors import ConfigError
-from pulltoy_ros.core.qlearning import generators, initial_table, select_actions, td_update
+from pulltoy_ros.core.qlearning import generators, HeldActions, initial_table
 from pulltoy_ros.core.qtable import load_table, save_table
 from pulltoy_ros.core.world import STATE_SIZE, WorldConfig
 
@@ -94,7 +97,8 @@ class Agent:
         self.episodes = 0
         self.last_episode: EpisodeResult | None = None
         self._tracker = EpisodeTracker(self.problem, 1)
-        self._previous: tuple[np.ndarray, np.ndarray] | None = None
+        self._held = HeldActions(1, args.gamma)
+        self._in_episode = False
 
     @classmethod
     def load(cls, path: str | Path, args: LearnerArgs, world_config: WorldConfig | None = None,
@@ -115,42 +119,48 @@ class Agent:
 
     @property
     def in_episode(self) -> bool:
-        return self._previous is not None
+        return self._in_episode
 
     def abandon(self) -> None:
         """Drop the running episode without learning from it (e.g. an external reset)."""
-        self._previous = None
+        self._in_episode = False
 
     def step(self, state) -> StepResult:
-        """One control period: learn from the last transition, choose the next angle."""
+        """One control period: learn from the ended decision, choose or hold the action."""
         state = require_finite('state', state)
         if state.size != STATE_SIZE:
             raise ConfigError(f'state must have {STATE_SIZE} entries, got shape {state.shape}')
         state = state.reshape(STATE_SIZE, 1)
         obs = self.problem.observe(state)
         reward = 0.0
-        if self._previous is None:
+        if not self._in_episode:
             self._tracker.start()
+            self._in_episode = True
+            due = NEW_DECISION
         else:
             transition = self._tracker.advance(obs, state)
             reward = float(transition.reward[0])
+            self._held.collect(transition.reward)
+            due = self._held.due(obs.index, transition.done)
             if self.mode is Mode.TRAIN:
-                states, actions = self._previous
-                td_update(self.table, states, actions, transition.reward, obs.index,
-                          transition.terminated, self.args.alpha, self.args.gamma)
+                self._held.learn(self.table, due, obs.index, transition.terminated,
+                                 self.args.alpha)
             if transition.done[0]:
                 success = bool(transition.success[0])
                 self.last_episode = EpisodeResult(self.episodes, float(self._tracker.returns[0]),
                                                   int(self._tracker.steps[0]), success)
                 self.episodes += 1
-                self._previous = None
+                self._in_episode = False
                 return StepResult(0.0, reward, True, success, -1, int(obs.index[0]))
         if self.mode is Mode.PULLTOY:
             actions = self.problem.actions.pulltoy_actions(obs.ball_angle)
             angle = obs.ball_angle
         else:
-            actions = select_actions(self.table, obs.index, self.epsilon, self.rng)
+            self._held.choose(self.table, due, obs.index, self.epsilon, self.rng)
+            actions = self._held.action
             angle = self.problem.actions.angles(actions, obs.ball_angle)
-        self._previous = (obs.index, actions)
         return StepResult(float(angle[0]), reward, False, False, int(actions[0]),
                           int(obs.index[0]))
+
+
+NEW_DECISION = np.zeros(1, dtype=np.intp)  # world 0 decides now

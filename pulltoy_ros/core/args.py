@@ -15,6 +15,7 @@ from pulltoy_ros.core.actions import ActionKind
 from pulltoy_ros.core.discretize import check_edges
 from pulltoy_ros.core.errors import ConfigError
 from pulltoy_ros.core.tasks import Task
+from pulltoy_ros.core.world import Scenario
 
 
 def option(default, help_text: str):
@@ -44,6 +45,8 @@ class LearnerArgs:
     task: str = option('ball', 'task: ball, ball_to_goal, offense or defense')
     actions: str = option('uneven', 'action set: uneven, even or fine')
     init: str = option('pulltoy', 'initial Q-values: zero or pulltoy (Pulltoy rollouts)')
+    scenario: str = option('', 'episode starts (random, moving_ball, defense); empty: the '
+                           "task's own")
     alpha: float = option(0.2, 'step size of eq. (1.3)')
     gamma: float = option(0.98, 'discount per control period (0.98: half-life 0.9 s at 40 Hz)')
     epsilon_start: float = option(0.3, 'exploration probability at the first episode')
@@ -59,7 +62,7 @@ class LearnerArgs:
     still_speed: float = option(0.05, 'ball speed (m/s) below which it counts as still')
     goal_reach: float = option(0.2, 'd_g (m) below which the robot is near the goal (reward 2)')
     init_episodes: int = option(4096, 'Pulltoy rollouts (episodes) used to seed the table')
-    init_gap: float = option(0.05, 'start of the other actions below the Pulltoy action')
+    init_gap: float = option(0.5, 'other actions start at (1 - init_gap) x the Pulltoy value')
     eval_every: int = option(4000, 'episodes between greedy evaluations (0: only at the end)')
     eval_starts: int = option(512, 'fixed starts of a greedy evaluation')
     eval_seed: int = option(12345, 'seed of the fixed evaluation starts')
@@ -68,9 +71,11 @@ class LearnerArgs:
         Task.parse(self.task)
         ActionKind.parse(self.actions)
         Init.parse(self.init)
+        if self.scenario:
+            Scenario.parse(self.scenario)
         object.__setattr__(self, 'ball_edges', check_edges('ball_edges', self.ball_edges))
         object.__setattr__(self, 'goal_edges', check_edges('goal_edges', self.goal_edges))
-        for name in ('alpha', 'gamma', 'epsilon_start', 'epsilon_end'):
+        for name in ('alpha', 'gamma', 'epsilon_start', 'epsilon_end', 'init_gap'):
             value = getattr(self, name)
             if not (math.isfinite(value) and 0 <= value <= 1):
                 raise ConfigError(f'LearnerArgs.{name} must be in [0, 1], got {value!r}')
@@ -78,9 +83,6 @@ class LearnerArgs:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ConfigError(f'LearnerArgs.{name} must be finite and > 0, got {value!r}')
-        if not (math.isfinite(self.init_gap) and self.init_gap >= 0):
-            raise ConfigError(f'LearnerArgs.init_gap must be finite and >= 0, '
-                              f'got {self.init_gap!r}')
         for name in ('num_worlds', 'init_episodes', 'eval_starts'):
             if int(getattr(self, name)) < 1:
                 raise ConfigError(f'LearnerArgs.{name} must be >= 1, got {getattr(self, name)}')

@@ -21,7 +21,7 @@ from pulltoy_ros.core.args import LearnerArgs
 from pulltoy_ros.core.control import pulltoy
 from pulltoy_ros.core.discretize import Observation, StateSpace
 from pulltoy_ros.core.tasks import Rewards, Task
-from pulltoy_ros.core.world import World, WorldConfig
+from pulltoy_ros.core.world import Scenario, World, WorldConfig
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -42,6 +42,11 @@ class Problem:
         return cls(args, world, task,
                    StateSpace(world, args.ball_edges, args.goal_edges, args.still_speed),
                    ActionSet.make(args.actions), Rewards(task, world, args.goal_reach))
+
+    @property
+    def scenario(self) -> Scenario:
+        """Where episodes start: ``LearnerArgs.scenario``, else the task's own."""
+        return Scenario.parse(self.args.scenario) if self.args.scenario else self.task.scenario
 
     @property
     def table_shape(self) -> tuple[int, int]:
@@ -127,7 +132,7 @@ class Batch:
         self.problem = problem
         self.rng = rng
         self.world = World(problem.world, n)
-        self.world.reset(rng, problem.task.scenario)
+        self.world.reset(rng, problem.scenario)
         self.tracker = EpisodeTracker(problem, n)
         self.obs = problem.observe(self.world.state)
 
@@ -141,7 +146,7 @@ class Batch:
         """Start new episodes where ``transition.done``; return the finished ones."""
         index = np.flatnonzero(transition.done)
         finished = self.tracker.finished(index, transition.success)
-        self.world.reset(self.rng, self.problem.task.scenario, mask=transition.done)
+        self.world.reset(self.rng, self.problem.scenario, mask=transition.done)
         self.tracker.start(index)
         fresh = self.problem.observe(self.world.state[:, index])
         for column, value in zip(self.obs, fresh):
@@ -167,7 +172,7 @@ def play(problem: Problem, policy: Policy, n: int, rng: np.random.Generator,
          record_states: bool = False) -> Play:
     """Run one episode in each of n worlds started from ``rng``; worlds run to the longest."""
     world = World(problem.world, n)
-    world.reset(rng, problem.task.scenario)
+    world.reset(rng, problem.scenario)
     tracker = EpisodeTracker(problem, n)
     obs = problem.observe(world.state)
     active = np.ones(n, dtype=bool)

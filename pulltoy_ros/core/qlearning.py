@@ -5,9 +5,17 @@ Table
     A float64 array of shape (num_actions, num_states), action-major like the
     component-major world state: the per-state reductions (max over actions) then run
     along contiguous rows, about 15x faster than across a (states, actions) layout.
-Update
-    ``Q(s, a) += alpha * (r + gamma * max_a' Q(s', a') - Q(s, a))``; a terminated
-    transition bootstraps 0, a truncated one (time limit) bootstraps from s'.
+Decisions (held actions)
+    A world chooses an action when it enters a discrete state (or starts an episode) and
+    holds it while the state index stays the same; each control period still recomputes
+    phi_f from the held action (an uneven offset follows the ball). At 40 Hz a robot stays
+    in one of these coarse cells for many periods, and per-period updates of a self-loop
+    ``s' = s`` shrink the taken action's value by gamma each time, so a seeded Pulltoy
+    action soon ranks below untried ones and the greedy policy drifts away from it. So
+    the update is the semi-MDP form of eq. (1.3) over the k periods the action was held:
+    ``Q(s, a) += alpha * (R + gamma**k * max_a' Q(s', a') - Q(s, a))`` with
+    ``R = sum_i gamma**i r_(i+1)``; k = 1 is eq. (1.3) exactly. A terminated transition
+    bootstraps 0, a truncated one (time limit) bootstraps from s'.
 Duplicates
     When several worlds update the same (s, a) in one batched step, the entry moves by
     alpha times the *mean* of their TD errors (all computed from the table before the
@@ -23,7 +31,7 @@ Action choice
 Initial values
     ``zero``: all 0. ``pulltoy``: the plain Pulltoy policy (continuous angle to the ball)
     is rolled out for ``init_episodes`` episodes with the task's reward; Q[s, pulltoy
-    action of s] = mean discounted return from the visits of s, the other actions
+    action of s] = mean discounted return from the entries into s, the other actions
     ``init_gap`` lower; unvisited states get ``init_gap`` for the Pulltoy action and 0 for
     the others. The greedy policy of a seeded table is therefore Pulltoy everywhere.
 Seeds
@@ -76,12 +84,14 @@ def select_actions(table: np.ndarray, states: np.ndarray, epsilon: float,
 
 def td_update(table: np.ndarray, states: np.ndarray, actions: np.ndarray,
               rewards: np.ndarray, next_states: np.ndarray, terminated: np.ndarray,
-              alpha: float, gamma: float, scratch: np.ndarray | None = None) -> None:
+              alpha: float, discount, scratch: np.ndarray | None = None) -> None:
     """
     Apply eq. (1.3) in place for N transitions, duplicates averaged (module docstring).
 
-    ``table`` must be C-contiguous (it is updated through a flat view). ``scratch`` is an
-    intp array of ``table.size`` reused between calls (any content).
+    ``rewards`` are the (discounted) rewards collected while the action was held and
+    ``discount`` the factor of the bootstrap (gamma**k; a scalar or (N,)). ``table`` must
+    be C-contiguous (it is updated through a flat view). ``scratch`` is an intp array of
+    ``table.size`` reused between calls (any content).
     """
     if not table.flags.c_contiguous:
         raise ValueError('td_update needs a C-contiguous Q-table')
@@ -89,7 +99,7 @@ def td_update(table: np.ndarray, states: np.ndarray, actions: np.ndarray,
     flat = actions * table.shape[1] + states
     bootstrap = np.take(table, next_states, axis=1).max(axis=0)
     bootstrap[terminated] = 0.0
-    td_error = rewards + gamma * bootstrap - flat_table[flat]
+    td_error = rewards + discount * bootstrap - flat_table[flat]
     if len(flat) == 1:
         flat_table[flat] += alpha * td_error
         return
@@ -107,6 +117,43 @@ def td_update(table: np.ndarray, states: np.ndarray, actions: np.ndarray,
     flat_table[flat[heads]] += alpha * sums[heads] / counts[heads]
 
 
+class HeldActions:
+    """Per-world decision in progress: state, action, discounted reward and gamma**k."""
+
+    def __init__(self, n: int, gamma: float):
+        self.gamma = gamma
+        self.state = np.full(n, -1, dtype=np.intp)
+        self.action = np.zeros(n, dtype=np.intp)
+        self.reward = np.zeros(n)
+        self.discount = np.ones(n)
+
+    def collect(self, reward: np.ndarray) -> None:
+        """Add one period's reward to every held decision."""
+        self.reward += self.discount * reward
+        self.discount *= self.gamma
+
+    def due(self, next_index: np.ndarray, done: np.ndarray) -> np.ndarray:
+        """Indices of the worlds whose decision ends: new state index, or episode over."""
+        return np.flatnonzero(done | (next_index != self.state))
+
+    def learn(self, table: np.ndarray, worlds: np.ndarray, next_index: np.ndarray,
+              terminated: np.ndarray, alpha: float, scratch: np.ndarray | None = None) -> None:
+        """Update Q for the decisions of ``worlds`` that end in ``next_index``."""
+        td_update(table, self.state[worlds], self.action[worlds], self.reward[worlds],
+                  next_index[worlds], terminated[worlds], alpha, self.discount[worlds], scratch)
+
+    def choose(self, table: np.ndarray, worlds: np.ndarray, index: np.ndarray,
+               epsilon: float, rng: np.random.Generator) -> None:
+        """New epsilon-greedy decisions for ``worlds`` in their current state ``index``."""
+        if len(worlds) == 0:
+            return
+        states = index[worlds]
+        self.action[worlds] = select_actions(table, states, epsilon, rng)
+        self.state[worlds] = states
+        self.reward[worlds] = 0.0
+        self.discount[worlds] = 1.0
+
+
 def initial_table(problem: Problem, rng: np.random.Generator) -> np.ndarray:
     """Zero table, or the Pulltoy-seeded one (module docstring), as LearnerArgs.init says."""
     table = np.zeros(problem.table_shape)
@@ -120,13 +167,18 @@ def initial_table(problem: Problem, rng: np.random.Generator) -> np.ndarray:
     for t in range(len(run.index) - 1, -1, -1):
         following = np.where(run.active[t], run.reward[t] + args.gamma * following, 0.0)
         returns[t] = following
-    visits = run.index[run.active]
+    # Values at entry into a state, as the held-action updates use them.
+    entry = np.ones(run.index.shape, dtype=bool)
+    entry[1:] = run.index[1:] != run.index[:-1]
+    visits = run.index[run.active & entry]
     counts = np.bincount(visits, minlength=problem.space.size)
-    sums = np.bincount(visits, weights=returns[run.active], minlength=problem.space.size)
+    sums = np.bincount(visits, weights=returns[run.active & entry],
+                       minlength=problem.space.size)
     value = np.where(counts > 0, sums / np.maximum(counts, 1), 0.0)
-    visited = counts > 0
     pulltoy_action = problem.actions.pulltoy_actions(problem.space.ball_angle_centres())
-    table[:] = np.where(visited, value - args.init_gap, 0.0)
-    table[pulltoy_action, np.arange(problem.space.size)] = np.where(visited, value,
-                                                                    args.init_gap)
+    table[:] = (1.0 - args.init_gap) * value
+    table[pulltoy_action, np.arange(problem.space.size)] = np.maximum(value, PULLTOY_PREFERENCE)
     return table
+
+
+PULLTOY_PREFERENCE = 1e-3  # Q of the Pulltoy action where Pulltoy earned nothing or never came

@@ -1,9 +1,10 @@
 """
 Vectorized Q-learning over ``num_worlds`` worlds with autoreset (the ``pulltoy train`` core).
 
-Every step: epsilon-greedy actions for all worlds (epsilon by episodes completed), one
-Pulltoy period, rewards, the batched eq. (1.3) update, then finished worlds restart from
-the task's scenario. Finished episodes are appended to the learning curve in world order
+Every step: one Pulltoy period under each world's held action, rewards, the batched
+eq. (1.3) update for the worlds whose decision ended (new state index or episode end, see
+:mod:`pulltoy_ros.core.qlearning`), restart of the finished worlds from the task's
+scenario, then new epsilon-greedy decisions (epsilon by episodes completed) for them. Finished episodes are appended to the learning curve in world order
 within a step; training stops at the first step that brings the count to ``episodes``
 (so it may overshoot by fewer than ``num_worlds``). Every ``eval_every`` episodes the
 greedy policy is evaluated on ``eval_starts`` fixed starts drawn from ``eval_seed``
@@ -19,8 +20,9 @@ from typing import Any, Callable
 import numpy as np
 
 from pulltoy_ros.core.args import LearnerArgs
-from pulltoy_ros.core.episodes import Batch, Play, play, Problem, pulltoy_policy
-from pulltoy_ros.core.qlearning import generators, initial_table, select_actions, td_update
+from pulltoy_ros.core.discretize import Observation
+from pulltoy_ros.core.episodes import Batch, Play, play, Policy, Problem, pulltoy_policy
+from pulltoy_ros.core.qlearning import generators, HeldActions, initial_table
 from pulltoy_ros.core.world import WorldConfig
 
 
@@ -59,10 +61,16 @@ class TrainResult:
                 'robot_steps': self.robot_steps}
 
 
-def greedy_policy(problem: Problem, table: np.ndarray, rng: np.random.Generator):
-    def policy(obs):
-        actions = select_actions(table, obs.index, 0.0, rng)
-        return actions, problem.actions.angles(actions, obs.ball_angle)
+def greedy_policy(problem: Problem, table: np.ndarray, rng: np.random.Generator) -> Policy:
+    """Greedy decisions held while the state index stays the same, as in training."""
+    held: HeldActions | None = None
+
+    def policy(obs: Observation) -> tuple[np.ndarray, np.ndarray]:
+        nonlocal held
+        if held is None:
+            held = HeldActions(len(obs.index), problem.args.gamma)
+        held.choose(table, np.flatnonzero(obs.index != held.state), obs.index, 0.0, rng)
+        return held.action, problem.actions.angles(held.action, obs.ball_angle)
     return policy
 
 
@@ -99,6 +107,8 @@ def train(args: LearnerArgs, world_config: WorldConfig | None = None,
     init_seconds = time.perf_counter() - began
     evaluations = [summarize(evaluate(problem, table), 0, 0.0)] if args.eval_every else []
     batch = Batch(problem, args.num_worlds, rngs.world)
+    held = HeldActions(args.num_worlds, args.gamma)
+    held.choose(table, np.arange(args.num_worlds), batch.obs.index, args.epsilon(0), rngs.agent)
     scratch = np.empty(table.size, dtype=np.intp)
     curves: list = []
     episodes = steps = 0
@@ -108,17 +118,17 @@ def train(args: LearnerArgs, world_config: WorldConfig | None = None,
         evaluations[-1].success_rate >= target_success
     while episodes < args.episodes and not reached:
         began = time.perf_counter()
-        states = batch.obs.index
-        actions = select_actions(table, states, args.epsilon(episodes), rngs.agent)
-        transition = batch.step(*problem.action_wheels(actions, batch.obs))
-        td_update(table, states, actions, transition.reward, batch.obs.index,
-                  transition.terminated, args.alpha, args.gamma, scratch)
+        transition = batch.step(*problem.action_wheels(held.action, batch.obs))
+        held.collect(transition.reward)
+        due = held.due(batch.obs.index, transition.done)
+        held.learn(table, due, batch.obs.index, transition.terminated, args.alpha, scratch)
         steps += args.num_worlds
         finished = None
         if transition.done.any():
             finished = batch.restart(transition)
             curves.append(finished)
             episodes += len(finished.returns)
+        held.choose(table, due, batch.obs.index, args.epsilon(episodes), rngs.agent)
         wall += time.perf_counter() - began
         if finished is None:
             continue

@@ -278,7 +278,11 @@ class World:
             self._hold_robot(cos_yaw, sin_yaw)
             self._move_ball(h)
             self._push_ball(linear, angular, cos_yaw, sin_yaw)
-            self._bounce_ball()
+            bounced = self._bounce_ball()
+            # A ball the robot pressed into a wall came back into the robot: the wall wins,
+            # so the robot gives way instead (it cannot drive through the ball).
+            if bounced.size and self._push_ball(linear, angular, cos_yaw, sin_yaw, bounced):
+                self._hold_robot(cos_yaw, sin_yaw)
         s[ROBOT_YAW] = wrap_angle(s[ROBOT_YAW] + angular * c.control_period)
 
     def _hold_robot(self, cos_yaw, sin_yaw):
@@ -302,19 +306,30 @@ class World:
         s[BALL_VX] *= ratio
         s[BALL_VY] *= ratio
 
-    def _push_ball(self, linear, angular, cos_yaw, sin_yaw):
-        """Resolve ball/robot overlap: move the ball out and reflect its relative speed."""
+    def _push_ball(self, linear, angular, cos_yaw, sin_yaw, robot_gives_way=None) -> bool:
+        """
+        Resolve ball/robot overlap: move the ball out and reflect its relative speed.
+
+        For the worlds in ``robot_gives_way`` (indices), the robot moves out instead.
+        Return whether any ball touched its robot.
+        """
         c = self.config
         s = self.state
         half = c.robot_half_size
-        dx = s[BALL_X] - s[ROBOT_X]
-        dy = s[BALL_Y] - s[ROBOT_Y]
-        # Broad phase against the square's circumscribed circle; most worlds stop here.
-        reach = half * math.sqrt(2.0) + c.ball_radius
-        hit = np.flatnonzero(dx * dx + dy * dy < reach * reach)
-        if hit.size == 0:
-            return
-        dx, dy, cy, sy = dx[hit], dy[hit], cos_yaw[hit], sin_yaw[hit]
+        if robot_gives_way is None:
+            dx = s[BALL_X] - s[ROBOT_X]
+            dy = s[BALL_Y] - s[ROBOT_Y]
+            # Broad phase against the square's circumscribed circle; most worlds stop here.
+            reach = half * math.sqrt(2.0) + c.ball_radius
+            hit = np.flatnonzero(dx * dx + dy * dy < reach * reach)
+            if hit.size == 0:
+                return False
+            dx, dy = dx[hit], dy[hit]
+        else:
+            hit = robot_gives_way
+            dx = s[BALL_X, hit] - s[ROBOT_X, hit]
+            dy = s[BALL_Y, hit] - s[ROBOT_Y, hit]
+        cy, sy = cos_yaw[hit], sin_yaw[hit]
         lx = cy * dx + sy * dy
         ly = cy * dy - sy * dx
         gx = lx - np.clip(lx, -half, half)
@@ -322,7 +337,7 @@ class World:
         g = np.sqrt(gx * gx + gy * gy)
         touching = g < c.ball_radius
         if not touching.any():
-            return
+            return False
         keep = np.flatnonzero(touching)
         hit, lx, ly, gx, gy, g, cy, sy = (a[keep] for a in (hit, lx, ly, gx, gy, g, cy, sy))
         # Normal in the robot frame: from the nearest surface point, or, for a centre that
@@ -340,8 +355,14 @@ class World:
         new_ly = surface_y + ny * c.ball_radius
         world_nx = cy * nx - sy * ny
         world_ny = sy * nx + cy * ny
-        s[BALL_X, hit] = s[ROBOT_X, hit] + cy * new_lx - sy * new_ly
-        s[BALL_Y, hit] = s[ROBOT_Y, hit] + sy * new_lx + cy * new_ly
+        ball_x = s[ROBOT_X, hit] + cy * new_lx - sy * new_ly
+        ball_y = s[ROBOT_Y, hit] + sy * new_lx + cy * new_ly
+        if robot_gives_way is None:
+            s[BALL_X, hit] = ball_x
+            s[BALL_Y, hit] = ball_y
+        else:
+            s[ROBOT_X, hit] -= ball_x - s[BALL_X, hit]
+            s[ROBOT_Y, hit] -= ball_y - s[BALL_Y, hit]
         # Velocity of the robot's surface point at the contact (v + w x r).
         rx = cy * surface_x - sy * surface_y
         ry = sy * surface_x + cy * surface_y
@@ -353,8 +374,10 @@ class World:
         impulse = np.minimum(closing, 0.0) * (1.0 + c.robot_restitution)
         s[BALL_VX, hit] -= impulse * world_nx
         s[BALL_VY, hit] -= impulse * world_ny
+        return True
 
-    def _bounce_ball(self):
+    def _bounce_ball(self) -> np.ndarray:
+        """Reflect balls off the walls, score those in a goal; return the reflected worlds."""
         c = self.config
         s = self.state
         r = c.ball_radius
@@ -367,7 +390,7 @@ class World:
         limit_x = c.half_length - r
         end = np.flatnonzero(np.abs(s[BALL_X]) > limit_x)
         if end.size == 0:
-            return
+            return side
         x = s[BALL_X, end]
         sign = np.where(x < 0, -1.0, 1.0)
         in_mouth = np.abs(s[BALL_Y, end]) < c.goal_width / 2
@@ -381,6 +404,7 @@ class World:
                                   np.where(wall, sign * (2 * limit_x) - x, x))
         s[BALL_VX, end] *= np.where(done, 0.0, np.where(wall, -c.wall_restitution, 1.0))
         s[BALL_VY, end] *= np.where(done, 0.0, 1.0)
+        return np.concatenate([side, end[wall]])
 
     # -- observations -------------------------------------------------------------------
 

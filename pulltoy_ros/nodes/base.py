@@ -94,6 +94,32 @@ def steady_clock() -> Clock:
     return Clock(clock_type=ClockType.STEADY_TIME)
 
 
+class HeldPublisher:
+    """
+    A publisher that holds its latest message until a subscription has matched it.
+
+    A lockstep loop has exactly one message in flight: published before the writer has
+    matched its reader (volatile QoS), it would be lost and the loop would stall.
+    """
+
+    def __init__(self, node: Node, msg_type, topic: str, qos: QoSProfile = STREAM_QOS,
+                 poll: float = 0.02):
+        self.publisher = node.create_publisher(msg_type, topic, qos)
+        self.held = None
+        self._timer = node.create_timer(poll, self._flush, clock=steady_clock())
+
+    def publish(self, msg) -> None:
+        if self.publisher.get_subscription_count():
+            self.publisher.publish(msg)
+        else:
+            self.held = msg
+
+    def _flush(self) -> None:
+        if self.held is not None and self.publisher.get_subscription_count():
+            msg, self.held = self.held, None
+            self.publisher.publish(msg)
+
+
 # -- parameters -------------------------------------------------------------------------
 
 Check = Callable[[str, Any], 'str | None']

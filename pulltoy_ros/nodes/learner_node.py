@@ -32,7 +32,7 @@ from pulltoy_ros.core.agent import Agent, Mode
 from pulltoy_ros.core.args import LearnerArgs
 from pulltoy_ros.core.errors import ConfigError
 from pulltoy_ros.nodes.base import (
-    any_value, LATCHED_QOS, main_of, non_negative, non_negative_finite, one_of, Param, ParameterNode, STREAM_QOS,
+    any_value, HeldPublisher, LATCHED_QOS, main_of, non_negative, non_negative_finite, one_of, Param, ParameterNode, STREAM_QOS,
     WARN_PERIOD, world_config, world_config_reason, world_parameters)
 from pulltoy_ros.nodes.messages import odometry_to_state, time_ns
 
@@ -95,7 +95,7 @@ class LearnerNode(ParameterNode):
         self.awaiting_reset = False
         self.last_angle = 0.0
         self.done_episodes = 0
-        self.angle_pub = self.create_publisher(Float64, 'pulltoy/angle', STREAM_QOS)
+        self.angle_pub = HeldPublisher(self, Float64, 'pulltoy/angle')
         self.reward_pub = self.create_publisher(Float64, 'learner/reward', STREAM_QOS)
         self.episode_pub = self.create_publisher(DiagnosticStatus, 'learner/episode', STREAM_QOS)
         self.robot_sub = self.create_subscription(Odometry, 'robot/odom', self.on_robot,

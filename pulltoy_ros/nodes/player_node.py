@@ -19,10 +19,6 @@ import sys
 import time
 from typing import Any
 
-import rclpy
-from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException
-
 from pulltoy_ros.bag import qos as bag_qos
 from pulltoy_ros.bag import topics as graph
 from pulltoy_ros.bag.errors import BagError
@@ -30,6 +26,9 @@ from pulltoy_ros.bag.reader import BagReader
 from pulltoy_ros.core.errors import ConfigError
 from pulltoy_ros.nodes.base import non_negative, Param, ParameterNode, positive_finite
 from pulltoy_ros.nodes.recorder_node import ALL_SELECTION, message_class
+import rclpy
+from rclpy.duration import Duration
+from rclpy.executors import ExternalShutdownException
 
 CLOCK_TYPE = 'rosgraph_msgs/msg/Clock'
 ACK_TIMEOUT = Duration(seconds=5)

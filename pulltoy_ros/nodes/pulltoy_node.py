@@ -17,7 +17,7 @@ from pulltoy_ros.core.control import limit_wheels, pulltoy, thruster, wheels_to_
 from pulltoy_ros.core.errors import ConfigError
 from pulltoy_ros.core.world import WorldConfig
 from pulltoy_ros.nodes.base import (
-    main_of, non_negative_finite, one_of, Param, ParameterNode, positive_finite, STREAM_QOS,
+    HeldPublisher, main_of, non_negative_finite, one_of, Param, ParameterNode, positive_finite, STREAM_QOS,
     WARN_PERIOD)
 
 DEFAULTS = WorldConfig()
@@ -40,7 +40,8 @@ class PulltoyNode(ParameterNode):
     PARAMETERS = {
         'method': Param('pulltoy', 'control law: pulltoy (eq. 1.2) or thruster (eq. 1.1)',
                         one_of('pulltoy', 'thruster')),
-        'speed': Param(0.8, 'V_c, m/s', non_negative_finite),
+        'speed': Param(1.0, 'V_c, m/s (the learner seeds its table with the same)',
+                       non_negative_finite),
         'gain': Param(1.0, 'A', non_negative_finite),
         'wheel_separation': Param(DEFAULTS.wheel_separation, 'L, m', positive_finite),
         'max_wheel_speed': Param(DEFAULTS.max_wheel_speed, 'm/s', positive_finite),
@@ -48,7 +49,7 @@ class PulltoyNode(ParameterNode):
 
     def __init__(self, **kwargs):
         super().__init__('pulltoy_node', **kwargs)
-        self.cmd_pub = self.create_publisher(Twist, 'cmd_vel', STREAM_QOS)
+        self.cmd_pub = HeldPublisher(self, Twist, 'cmd_vel')
         self.angle_sub = self.create_subscription(Float64, 'pulltoy/angle', self.on_angle,
                                                   STREAM_QOS)
 

@@ -22,23 +22,32 @@ from __future__ import annotations
 
 import importlib
 from pathlib import Path
+import signal
 import sys
+import threading
 import time
 from typing import Any
 
 from pulltoy_ros.bag import qos as bag_qos
 from pulltoy_ros.bag import topics as graph
+from pulltoy_ros.bag.errors import BagError
 from pulltoy_ros.bag.writer import BagWriter, new_bag_path
 from pulltoy_ros.core.errors import ConfigError
-from pulltoy_ros.nodes.base import main_of, Param, ParameterNode, positive_finite, steady_clock
+from pulltoy_ros.nodes.base import Param, ParameterNode, positive_finite, steady_clock
+import rclpy
+from rclpy.exceptions import InvalidParameterValueException
+from rclpy.experimental import EventsExecutor
+from rclpy.signals import SignalHandlerOptions
 
 ROS_OWN_TOPICS = frozenset({'/rosout', '/parameter_events'})
 GRAPH_SELECTION = 'graph'
+DRAIN_QUIET = 0.3   # s without a message that ends the drain after a stop signal
+DRAIN_LIMIT = 5.0   # s the drain may take at most
 ALL_SELECTION = 'all'
 
 
 def message_class(type_name: str) -> Any:
-    """The Python class of ``pkg/msg/Type``."""
+    """Return the Python class of ``pkg/msg/Type``."""
     package, namespace, name = type_name.split('/')
     return getattr(importlib.import_module(f'{package}.{namespace}'), name)
 
@@ -69,7 +78,7 @@ class RecorderNode(ParameterNode):
         'topics': Param([GRAPH_SELECTION], 'topics to record; [graph] or [all] to discover'),
         'output': Param('', 'bag file to create (empty: a new file in directory)'),
         'directory': Param('bags', 'folder of new bags when output is empty'),
-        'metadata': Param('', 'key=value;... for the bag\'s pulltoy metadata record',
+        'metadata': Param('', "key=value;... for the bag's pulltoy metadata record",
                           _metadata_reason),
         'flush_period': Param(1.0, 'seconds of data per chunk at most', positive_finite),
         'discovery_period': Param(0.25, 'seconds between topic discoveries', positive_finite),
@@ -119,7 +128,7 @@ class RecorderNode(ParameterNode):
                 self.subscribe(topic, types[0], profiles)
 
     def offered_profiles(self, topic: str) -> list[dict[str, Any]]:
-        """The QoS of the topic's publishers, from their endpoint info."""
+        """Return the QoS of the topic's publishers, from their endpoint info."""
         return [bag_qos.profile_from_qos(p.qos_profile)
                 for p in self.get_publishers_info_by_topic(topic)]
 
@@ -149,6 +158,19 @@ class RecorderNode(ParameterNode):
             msg_type, topic, on_message, bag_qos.subscription_qos(profiles), raw=True)
         self.get_logger().info(f'recording {topic} ({type_name})')
 
+    def drain(self, executor: Any) -> None:
+        """Take what is still queued: spin until no message came for DRAIN_QUIET s."""
+        deadline = time.monotonic() + DRAIN_LIMIT
+        seen = -1
+        quiet_since = time.monotonic()
+        while time.monotonic() < deadline and rclpy.ok():
+            total = sum(self.counts.values())
+            if total != seen:
+                seen, quiet_since = total, time.monotonic()
+            elif time.monotonic() - quiet_since >= DRAIN_QUIET:
+                return
+            executor.spin_once(timeout_sec=0.02)
+
     def on_tick(self) -> None:
         self.discover()
         self.writer.flush_if_due()
@@ -163,7 +185,46 @@ class RecorderNode(ParameterNode):
         super().destroy_node()
 
 
-main = main_of(RecorderNode)
+def run_recorder(args: list[str] | None = None) -> int:
+    """
+    Run the recorder: the Jazzy ``main()`` shape with its own SIGINT/SIGTERM handling.
+
+    rclpy's handlers would shut the context down at once and drop what is still queued;
+    here a signal ends the spin loop, the node drains its subscriptions until they are
+    quiet for ``DRAIN_QUIET`` s (at most ``DRAIN_LIMIT`` s), and the bag is finished.
+    """
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = threading.Event()
+    previous = {sig: signal.signal(sig, lambda *_: stop.set())
+                for sig in (signal.SIGINT, signal.SIGTERM)}
+    executor = EventsExecutor()
+    node = None
+    code = 0
+    try:
+        node = RecorderNode()
+        executor.add_node(node)
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+        node.drain(executor)
+    except (InvalidParameterValueException, ConfigError, BagError) as error:
+        print(f'recorder_node: refused to start: {error}', file=sys.stderr)
+        code = 2
+    finally:
+        executor.shutdown()
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    return code
+
+
+def main(args: list[str] | None = None) -> None:
+    """Record until Ctrl-C or SIGTERM, then finish the bag."""
+    code = run_recorder(args)
+    if code:
+        sys.exit(code)
+
 
 if __name__ == '__main__':
     main()

@@ -11,7 +11,8 @@ latest command, zero once no command came for ``cmd_timeout`` s. Lockstep: the s
 published, the world steps only when the next ``cmd_vel`` arrives, so the graph runs as
 fast as DDS allows and every run is reproducible. The first state goes out once the odom
 subscribers and a ``cmd_vel`` publisher are matched (and again whenever the odom
-subscribers reappear after going to zero); ``reset`` publishes the new start state and
+subscribers reappear after going to zero; ``start_paused`` defers it until ``pause``
+false, so that observers can match first); ``reset`` publishes the new start state and
 returns ``stamp_ns=<its stamp>`` in its message, so a learner can tell it from older states.
 """
 
@@ -54,6 +55,7 @@ class SimNode(ParameterNode):
         'marker_period': Param(0.1, 'sim s between field/markers (0: none)',
                                non_negative_finite),
         'publish_clock': Param(True, 'publish sim time on /clock'),
+        'start_paused': Param(False, 'start paused: nothing moves until pause(false)'),
     }
 
     def __init__(self, **kwargs):
@@ -62,7 +64,7 @@ class SimNode(ParameterNode):
         self.rng = np.random.default_rng(self.values['seed'])
         self.sim_ns = 0
         self.episode = 0
-        self.paused = False
+        self.paused = self.values['start_paused']
         self.command = (0.0, 0.0)
         self.command_time = self.get_clock().now()
         self.pending_command: tuple[float, float] | None = None
@@ -125,6 +127,8 @@ class SimNode(ParameterNode):
 
     def check_peers(self) -> None:
         """Lockstep: publish the current state when the loop's peers (re)appear."""
+        if self.paused:
+            return  # an edge seen after resuming
         matched = (min(self.robot_pub.get_subscription_count(),
                        self.ball_pub.get_subscription_count()) > 0
                    and self.cmd_sub.get_publisher_count() > 0)

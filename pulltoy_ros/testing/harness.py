@@ -206,7 +206,6 @@ class NodeProcess:
 
     def log(self, tail: int = 4000) -> str:
         """The last ``tail`` characters the process printed."""
-        self._log.flush()
         try:
             return self.log_path.read_text(errors='replace')[-tail:]
         except OSError:
@@ -251,6 +250,7 @@ class Collector:
         self.graph = graph
         self.topic = topic
         self.messages: list[Any] = []
+        self.subscription = None
 
     def __call__(self, msg) -> None:
         self.messages.append(msg)
@@ -430,6 +430,7 @@ class RosGraph:
         """
         collector = Collector(self, topic)
         subscription = self.node.create_subscription(msg_type, topic, collector, qos, raw=raw)
+        collector.subscription = subscription
         if publishers:
             self.spin_until(lambda: subscription.get_publisher_count() >= publishers, timeout,
                             f'{publishers} publisher(s) matching our subscription on {topic}')

@@ -15,12 +15,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from pulltoy_ros.nodes.base import run
-    from pulltoy_ros.nodes.recorder_node import RecorderNode
+    from pulltoy_ros.nodes.recorder_node import run_recorder
     ros_args = ['recorder_node', '--ros-args',
                 '-p', f'topics:=[{", ".join(args.topics)}]']
     if args.metadata:
         ros_args += ['-p', f'metadata:={args.metadata}']
     if args.out is not None:
         ros_args += ['-p', f'output:={args.out}']
-    return run([RecorderNode], ros_args)
+    return run_recorder(ros_args)

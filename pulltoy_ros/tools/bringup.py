@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import io
 import os
 from pathlib import Path
 import signal
@@ -193,7 +194,8 @@ def _drive(graph, options: GraphOptions, params: Path) -> GraphResult:
     discovery = first_step[0] - started
     deadline = first_step[0] + options.timeout
     label = f'{options.task} {"composed" if options.composed else "3 processes"}'
-    with Progress(options.episodes, label) as bar:
+    stream = sys.stderr if options.progress else io.StringIO()
+    with Progress(options.episodes, label, stream) as bar:
         seen = 0
         while seen < options.episodes:
             graph.spin_until(lambda: len(episodes) > seen, max(deadline - time.monotonic(), 0.1),

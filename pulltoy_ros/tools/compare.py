@@ -24,7 +24,7 @@ def main(args: argparse.Namespace) -> int:
     print(f"Pulltoy faster than Thruster (A = {result['thruster_gain']:g}) in "
           f"{100 * result['pulltoy_faster_fraction']:.1f} % of cells, tie in "
           f"{100 * result['tie_fraction']:.1f} %")
-    print(f"Pulltoy faster than Thruster at its best A per cell in "
+    print('Pulltoy faster than Thruster at its best A per cell in '
           f"{100 * result['pulltoy_faster_than_best_thruster_fraction']:.1f} %, tie in "
           f"{100 * result['tie_with_best_thruster_fraction']:.1f} %")
     args.png.parent.mkdir(parents=True, exist_ok=True)

@@ -18,10 +18,11 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from pulltoy_ros.core.errors import ConfigError
 from pulltoy_ros.core.chase import pulltoy_to_ball, run_until_catch, thruster_to_ball
+from pulltoy_ros.core.errors import ConfigError
 from pulltoy_ros.core.world import (
-    BALL_X, BALL_Y, Placement, ROBOT_X, ROBOT_Y, ROBOT_YAW, Scenario, World, WorldConfig)
+    BALL_X, BALL_Y, Placement, ROBOT_X, ROBOT_Y, ROBOT_YAW, Scenario, V_LEFT, V_RIGHT, World,
+    WorldConfig)
 from pulltoy_ros.tools.progress import Progress
 
 TIME_LIMIT = 10.0  # s; a catch that takes longer counts as never
@@ -102,17 +103,57 @@ def grid_world(config: WorldConfig, angles_deg, distances_m, repeats: int = 1) -
     return world
 
 
+class TurnMeter:
+    """
+    Smoothness: the sum of |change of the turn rate| between control periods, until catch.
+
+    In rad/s; 0 for a straight or constant-curvature approach, high for a heading loop
+    that flips between hard turns. The first command (from rest) is not counted. Pass it
+    as ``on_step`` to :func:`run_until_catch`.
+    """
+
+    def __init__(self, world: World):
+        self.world = world
+        self.total = np.zeros(world.n)
+        self.active = ~world.caught()
+        self.last: np.ndarray | None = None
+
+    def __call__(self, step: int, steps: int) -> None:
+        s = self.world.state
+        turn = (s[V_RIGHT] - s[V_LEFT]) / self.world.config.wheel_separation
+        if self.last is not None:
+            self.total += np.where(self.active, np.abs(turn - self.last), 0.0)
+        self.last = turn
+        self.active &= ~self.world.caught()
+
+
+class GridRun(NamedTuple):
+    """Per (gain, angle, distance) cell: catch time (s, NaN: none) and turn variation."""
+
+    times: np.ndarray
+    turn_variation: np.ndarray
+
+
 def grid_times(config: WorldConfig, law: str, gains, angles_deg, distances_m,
-               time_limit: float = TIME_LIMIT, bar: Progress | None = None) -> np.ndarray:
-    """Catch times of shape (gains, angles, distances), all in one World batch."""
+               time_limit: float = TIME_LIMIT, bar: Progress | None = None) -> GridRun:
+    """Run one law on the grid for each gain, all in one World batch."""
     gains = np.asarray(gains, dtype=float)
     world = grid_world(config, angles_deg, distances_m, repeats=gains.size)
     cells = world.n // gains.size
     controller = law_controller(law, config.max_wheel_speed, np.repeat(gains, cells))
-    times = run_until_catch(world, controller, time_limit).catch_time
+    meter = TurnMeter(world)
+    times = run_until_catch(world, controller, time_limit, on_step=meter).catch_time
     if bar is not None:
         bar.update(1, law)
-    return times.reshape(gains.size, len(angles_deg), len(distances_m))
+    shape = (gains.size, len(angles_deg), len(distances_m))
+    return GridRun(times.reshape(shape), meter.total.reshape(shape))
+
+
+def mean_where_caught(values: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """Mean over the cells (last two axes) whose ball was caught."""
+    caught = ~np.isnan(times)
+    return np.where(caught, values, 0.0).sum(axis=(-2, -1)) / np.maximum(
+        caught.sum(axis=(-2, -1)), 1)
 
 
 def best_over_gains(times: np.ndarray, gains) -> tuple[np.ndarray, np.ndarray]:
@@ -175,8 +216,9 @@ def moving_ball(placement: Placement = MOVING_BALL_START, config: WorldConfig | 
     for name, law, gain in runs:
         world = World(config)
         world.reset(np.random.default_rng(0), Scenario.GIVEN, placement=placement)
+        meter = TurnMeter(world)
         run = run_until_catch(world, law_controller(law, config.max_wheel_speed, gain),
-                              time_limit, record=True)
+                              time_limit, record=True, on_step=meter)
         time = float(run.catch_time[0])
         last = run.trajectory.shape[0] if math.isnan(time) else round(
             time / config.control_period) + 1
@@ -184,6 +226,7 @@ def moving_ball(placement: Placement = MOVING_BALL_START, config: WorldConfig | 
         result[name] = {
             'law': law, 'gain': gain, 'v_c': config.max_wheel_speed,
             'catch_s': None if math.isnan(time) else time,
+            'turn_variation_rad_s': round(float(meter.total[0]), 3),
             'robot_xy': path[:, [ROBOT_X, ROBOT_Y]].round(5).tolist(),
             'robot_yaw': path[:, ROBOT_YAW].round(5).tolist(),
             'ball_xy': path[:, [BALL_X, BALL_Y]].round(5).tolist(),
@@ -244,10 +287,12 @@ def compare(angles_deg=ANGLES_DEG, distances_m=DISTANCES_M, config: WorldConfig 
     """Catch times on the angle x distance grid: both defaults, and both at best gain."""
     config = config or WorldConfig()
     with Progress(2, 'compare: grid runs') as bar:
-        pulltoy_sweep = grid_times(config, 'pulltoy', PULLTOY_GAINS, angles_deg, distances_m,
-                                   time_limit, bar)
-        thruster_sweep = grid_times(config, 'thruster', THRUSTER_GAINS, angles_deg,
-                                    distances_m, time_limit, bar)
+        pulltoy_run = grid_times(config, 'pulltoy', PULLTOY_GAINS, angles_deg, distances_m,
+                                 time_limit, bar)
+        thruster_run = grid_times(config, 'thruster', THRUSTER_GAINS, angles_deg,
+                                  distances_m, time_limit, bar)
+    pulltoy_sweep, thruster_sweep = pulltoy_run.times, thruster_run.times
+    pulltoy_turns = mean_where_caught(pulltoy_run.turn_variation, pulltoy_sweep)
     pulltoy_s = pulltoy_sweep[PULLTOY_GAINS.index(PULLTOY_GAIN)]
     thruster_s = thruster_sweep[THRUSTER_GAINS.index(THRUSTER_GAIN)]
     pulltoy_best, pulltoy_best_gain = best_over_gains(pulltoy_sweep, PULLTOY_GAINS)
@@ -274,6 +319,9 @@ def compare(angles_deg=ANGLES_DEG, distances_m=DISTANCES_M, config: WorldConfig 
             faster_fraction(pulltoy_s, times) for times in thruster_sweep],
         'pulltoy_gains': list(PULLTOY_GAINS),
         'pulltoy_mean_s_by_gain': as_json(mean_time(pulltoy_sweep, time_limit)),
+        'pulltoy_turn_variation_rad_s': float(pulltoy_turns[PULLTOY_GAINS.index(PULLTOY_GAIN)]),
+        'thruster_turn_variation_rad_s_by_gain': as_json(
+            mean_where_caught(thruster_run.turn_variation, thruster_sweep)),
         'pulltoy_misses': int(np.isnan(pulltoy_s).sum()),
         'thruster_misses': int(np.isnan(thruster_s).sum()),
         'thruster_best_misses': int(np.isnan(thruster_best).sum()),
@@ -327,7 +375,7 @@ def edges(centres) -> list[float]:
 def hardware(angles_deg=ANGLES_DEG, distances_m=DISTANCES_M, robots=ROBOTS,
              time_limit: float = TIME_LIMIT) -> dict[str, Any]:
     """
-    The Fig 1.2 grid on each robot.
+    Run the Fig 1.2 grid on each robot.
 
     Per robot: Pulltoy with the default parameters (V_c = its top speed, A = 1), Thruster
     with the default A tuned on the VSS robot, and each law at the single A with the
@@ -336,9 +384,9 @@ def hardware(angles_deg=ANGLES_DEG, distances_m=DISTANCES_M, robots=ROBOTS,
     rows = []
     with Progress(2 * len(robots), 'hardware: grid runs') as bar:
         sweeps = [(grid_times(robot.config(), 'pulltoy', PULLTOY_GAINS, angles_deg,
-                              distances_m, time_limit, bar),
+                              distances_m, time_limit, bar).times,
                    grid_times(robot.config(), 'thruster', THRUSTER_GAINS, angles_deg,
-                              distances_m, time_limit, bar)) for robot in robots]
+                              distances_m, time_limit, bar).times) for robot in robots]
     for robot, (pulltoy_sweep, thruster_sweep) in zip(robots, sweeps):
         pulltoy_default = pulltoy_sweep[PULLTOY_GAINS.index(PULLTOY_GAIN)]
         thruster_default = thruster_sweep[THRUSTER_GAINS.index(THRUSTER_GAIN)]
@@ -433,12 +481,14 @@ def report_markdown(report: dict[str, Any]) -> str:
         '## Fig 1.1(b): moving ball', '',
         'Start (m, rad, m/s): ' + ', '.join(
             f'{key} = {value:.3f}' for key, value in ball['placement'].items()), '',
-        '| law | A | time to catch | paper |', '|---|---|---|---|',
-        f"| Pulltoy | {ball['pulltoy']['gain']:g} | {seconds(ball['pulltoy']['catch_s'])} | 2.5 s |",
-        f"| Thruster | {ball['thruster']['gain']:g} | {seconds(ball['thruster']['catch_s'])} "
-        '| 3.0 s |',
-        f"| Thruster | {ball['thruster_low_gain']['gain']:g} | "
-        f"{seconds(ball['thruster_low_gain']['catch_s'])} | |", '',
+        '| law | A | time to catch | paper | turn variation |', '|---|---|---|---|---|',
+    ]
+    paper = {'pulltoy': '2.5 s', 'thruster': '3.0 s', 'thruster_low_gain': ''}
+    lines += [f"| {ball[name]['law'].capitalize()} | {ball[name]['gain']:g} | "
+              f"{seconds(ball[name]['catch_s'])} | {paper[name]} | "
+              f"{ball[name]['turn_variation_rad_s']:.1f} rad/s |" for name in paper]
+    lines += [
+        '',
         '![moving ball](moving_ball.png)', '',
         '## Fig 1.2: initial angle x distance', '',
         f"{len(grid['angles_deg'])} angles x {len(grid['distances_m'])} distances.", '',
@@ -447,19 +497,23 @@ def report_markdown(report: dict[str, Any]) -> str:
         f"| Thruster at A = {grid['thruster_gain']:g} | "
         f"{100 * grid['pulltoy_faster_fraction']:.1f} % | {100 * grid['tie_fraction']:.1f} % "
         f"| {grid['pulltoy_misses']} / {grid['thruster_misses']} |",
-        f"| Thruster at its best A per cell | "
+        '| Thruster at its best A per cell | '
         f"{100 * grid['pulltoy_faster_than_best_thruster_fraction']:.1f} % | "
         f"{100 * grid['tie_with_best_thruster_fraction']:.1f} % | "
         f"{grid['pulltoy_misses']} / {grid['thruster_best_misses']} |", '',
-        'The Thruster gain sweep (a miss counts as the time limit in the mean):', '',
-        '| Thruster A (1/s) | mean time | misses | Pulltoy faster | Thruster faster |',
-        '|---|---|---|---|---|',
+        'The Thruster gain sweep (a miss counts as the time limit in the mean time; turn '
+        'variation = sum of |change of turn rate| until the catch, mean over caught cells, '
+        f"Pulltoy: {grid['pulltoy_turn_variation_rad_s']:.1f} rad/s):", '',
+        '| Thruster A (1/s) | mean time | misses | Pulltoy faster | Thruster faster '
+        '| turn variation |', '|---|---|---|---|---|---|',
     ]
     lines += [f'| {gain:.3g} | {mean:.3f} s | {misses} | {100 * faster:.1f} % | '
-              f'{100 * slower:.1f} % |' for gain, mean, misses, faster, slower in zip(
+              f'{100 * slower:.1f} % | {turns:.1f} rad/s |'
+              for gain, mean, misses, faster, slower, turns in zip(
                   grid['thruster_gains'], grid['thruster_mean_s_by_gain'],
                   grid['thruster_misses_by_gain'], grid['pulltoy_faster_fraction_by_gain'],
-                  grid['thruster_faster_fraction_by_gain'])]
+                  grid['thruster_faster_fraction_by_gain'],
+                  grid['thruster_turn_variation_rad_s_by_gain'])]
     lines += [
         '', 'Pulltoy mean time by A (V_c = top speed): '
         + ', '.join(f'A = {g:g}: {m:.3f} s' for g, m in

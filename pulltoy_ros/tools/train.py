@@ -15,14 +15,18 @@ import os
 from pathlib import Path
 import typing
 
-from pulltoy_ros.core.args import LearnerArgs
+from pulltoy_ros.core.actions import ActionKind
+from pulltoy_ros.core.args import Init, LearnerArgs
 from pulltoy_ros.core.errors import PulltoyError
 from pulltoy_ros.core.qtable import save_table
+from pulltoy_ros.core.tasks import Task
 from pulltoy_ros.core.trainer import train
+from pulltoy_ros.core.world import Scenario
 from pulltoy_ros.tools.progress import Progress
 
-CHOICES = {'task': ('ball', 'ball_to_goal', 'offense', 'defense'),
-           'actions': ('uneven', 'even', 'fine'), 'init': ('zero', 'pulltoy')}
+CHOICES = {'task': tuple(t.value for t in Task), 'actions': tuple(k.value for k in ActionKind),
+           'init': tuple(i.value for i in Init),
+           'scenario': ('',) + tuple(s.value for s in Scenario if s is not Scenario.GIVEN)}
 
 
 def add_learner_arguments(parser: argparse.ArgumentParser) -> None:

@@ -5,14 +5,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import pytest
-
 from pulltoy_ros.bag.trajectory import Episode, write_trajectory
 from pulltoy_ros.core.control import pulltoy
 from pulltoy_ros.core.world import BALL_X, BALL_Y, Scenario, World, WorldConfig
 from pulltoy_ros.testing.fixtures import ros_domain, ros_graph  # noqa: F401
-
-TALKER = str(Path(__file__).with_name('talker.py'))
+import pytest
 
 
 def chase_episodes(count: int, seed: int = 0, max_steps: int = 120,

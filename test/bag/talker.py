@@ -15,14 +15,13 @@ import time
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist
 import numpy as np
+from pulltoy_ros.core.world import Scenario, World, WorldConfig
+from pulltoy_ros.nodes.messages import goal_pose, state_to_odometry, time_msg
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
-
-from pulltoy_ros.core.world import Scenario, World, WorldConfig
-from pulltoy_ros.nodes.messages import goal_pose, state_to_odometry, time_msg
 
 STREAM = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -72,6 +71,11 @@ def main() -> None:
             publishers[topic].publish(msg)
             counts[topic] += 1
         world.step(0.3, 0.2)
+        if step == 0:
+            # A match seen here may not be complete on the subscriber's side yet; an ack
+            # of the first step proves it is (keep-last 10 would drop what it missed).
+            for publisher in publishers.values():
+                publisher.wait_for_all_acked(rclpy.duration.Duration(seconds=10))
         if rate > 0:
             lag = start + (step + 1) / rate - time.perf_counter()
             if lag > 0:

@@ -5,8 +5,6 @@ from __future__ import annotations
 import json
 
 import numpy as np
-import pytest
-
 from pulltoy_ros.bag.analysis import analyze_bag
 from pulltoy_ros.bag.report import write_report
 from pulltoy_ros.bag.trajectory import Episode, write_trajectory
@@ -14,6 +12,7 @@ from pulltoy_ros.core.chase import run_until_catch
 from pulltoy_ros.core.world import Scenario, World, WorldConfig
 from pulltoy_ros.tools import experiments
 from pulltoy_ros.tools.cli import main as cli
+import pytest
 
 
 def test_episodes_time_to_catch_and_learning_curve_match_the_run(chase_bag):
@@ -44,7 +43,7 @@ def test_a_still_episode_counts_its_steps(tmp_path):
 
 
 def moving_ball_bag(tmp_path):
-    """The Fig 1.1(b) experiment in-process, and its trajectories written as one bag."""
+    """Run the Fig 1.1(b) experiment in-process and write its trajectories as one bag."""
     config = WorldConfig()
     reference = experiments.moving_ball(config=config)
     episodes = []
@@ -99,7 +98,7 @@ def test_fig1_2_time_differences_match_the_in_process_grid(tmp_path):
     figure = json.loads((out / 'report.json').read_text())['figures']['fig1_2']
     assert figure['angles_deg'] == list(angles) and figure['distances_m'] == list(distances)
     np.testing.assert_allclose(np.array(figure['time_difference_s'], dtype=float),
-                               thruster - pulltoy, atol=1e-6)
+                               np.squeeze(thruster - pulltoy), atol=1e-6)
     assert (out / 'fig1_2.png').stat().st_size > 0
 
 

@@ -8,15 +8,8 @@ from pathlib import Path
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 import numpy as np
-import pytest
-from rclpy.serialization import deserialize_message
-from rosbags.highlevel import AnyReader
-from rosbags.typesys import get_typestore, Stores
-import yaml
-
-from pulltoy_ros.bag import qos, schema
+from pulltoy_ros.bag import cdr, qos, schema
 from pulltoy_ros.bag.analysis import states_from_odometry
-from pulltoy_ros.bag import cdr
 from pulltoy_ros.bag.errors import BagError, SchemaError
 from pulltoy_ros.bag.reader import BagReader
 from pulltoy_ros.bag.topics import GRAPH_TOPICS
@@ -24,6 +17,11 @@ from pulltoy_ros.bag.writer import BagWriter
 from pulltoy_ros.core.world import WorldConfig
 from pulltoy_ros.nodes.messages import odometry_to_state
 from pulltoy_ros.nodes.recorder_node import message_class
+import pytest
+from rclpy.serialization import deserialize_message
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import get_typestore, Stores
+import yaml
 
 SEPARATOR = '\n' + '=' * 80 + '\n'
 

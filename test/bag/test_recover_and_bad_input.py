@@ -5,20 +5,19 @@ from __future__ import annotations
 import shutil
 
 from mcap.writer import Writer
-import pytest
-from rclpy.serialization import serialize_message
-from std_msgs.msg import Float64
-
 from pulltoy_ros.bag.analysis import analyze_bag
 from pulltoy_ros.bag.errors import BagError
 from pulltoy_ros.bag.reader import BagReader
 from pulltoy_ros.bag.recover import recover
 from pulltoy_ros.bag.writer import BagWriter
 from pulltoy_ros.tools.cli import main as cli
+import pytest
+from rclpy.serialization import serialize_message
+from std_msgs.msg import Float64
 
 
 def write_unfinished(path, flushed: int, pending: int) -> BagWriter:
-    """A writer left open (as if killed) after ``flushed`` flushed and ``pending`` more."""
+    """Leave a writer open (as if killed) after ``flushed`` flushed and ``pending`` more."""
     writer = BagWriter(path, flush_period_ns=10**12).open()
     channel = writer.add_topic('/learner/reward', 'std_msgs/msg/Float64')
     for index in range(flushed + pending):

@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
-
 from pulltoy_ros.core.chase import pulltoy_to_ball, run_until_catch, thruster_to_ball
 from pulltoy_ros.core.world import Placement, Scenario, STATE_SIZE, World, WorldConfig
+import pytest
 
 CONFIG = WorldConfig()
 

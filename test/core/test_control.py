@@ -7,11 +7,10 @@ import math
 from hypothesis import given, settings
 from hypothesis import strategies as st
 import numpy as np
-import pytest
-
 from pulltoy_ros.core.control import (
     limit_wheels, pulltoy, require_finite, thruster, twist_to_wheels, wheels_to_twist)
 from pulltoy_ros.core.errors import ConfigError
+import pytest
 
 SQRT2 = math.sqrt(2.0)
 angles = st.floats(-math.pi, math.pi, allow_nan=False)
@@ -50,10 +49,13 @@ def test_pulltoy_takes_arrays_and_broadcasts():
     np.testing.assert_allclose(np.stack([v_right, v_left], axis=1), expected, atol=1e-12)
 
 
-@given(angles)
+# Just inside +-pi: +-pi itself is one angle (both spin left), and wrap_angle may round an
+# angle within an ulp of -pi up to +pi, so the mirror holds only away from it.
+open_angles = st.floats(-math.pi + 1e-9, math.pi - 1e-9)
+
+
+@given(open_angles)
 def test_pulltoy_mirror_swaps_wheels(phi):
-    if abs(phi) == math.pi:
-        return  # +-pi is the same angle: both turn left, nothing to mirror
     right, left = pulltoy(phi, 1.0, 1.0)
     mirror_right, mirror_left = pulltoy(-phi, 1.0, 1.0)
     assert float(mirror_right) == pytest.approx(float(left), abs=1e-12)
@@ -67,13 +69,13 @@ def test_pulltoy_is_continuous_at_half_pi(epsilon, edge):
     np.testing.assert_allclose(inside, outside, atol=3 * epsilon + 1e-12)
 
 
-@given(angles)
+@given(open_angles)
 def test_pulltoy_turns_towards_the_target(phi):
     v_right, v_left = pulltoy(phi, 1.0, 1.0)
     turn = float(v_right - v_left)
     if phi > 1e-9:
         assert turn > 0
-    elif phi < -1e-9 and phi != -math.pi:
+    elif phi < -1e-9:
         assert turn < 0
 
 

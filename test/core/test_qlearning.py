@@ -9,7 +9,7 @@ from pulltoy_ros.core.args import LearnerArgs
 from pulltoy_ros.core.episodes import Problem
 from pulltoy_ros.core.errors import ConfigError
 from pulltoy_ros.core.qlearning import (
-    generators, greedy_actions, initial_table, select_actions, td_update)
+    generators, greedy_actions, HeldActions, initial_table, select_actions, td_update)
 
 ALPHA, GAMMA = 0.5, 0.9
 
@@ -136,3 +136,28 @@ def test_learner_args_are_checked():
         LearnerArgs(goal_edges=(1.0, 0.5))
     assert LearnerArgs(epsilon_start=0.5, epsilon_end=0.1,
                        epsilon_decay_episodes=10).epsilon(5) == pytest.approx(0.3)
+
+
+def test_held_decision_updates_once_with_the_discounted_sum_when_the_state_changes():
+    table = small_table()
+    held = HeldActions(1, GAMMA)
+    held.choose(table, np.array([0]), np.array([2]), 0.0, np.random.default_rng(0))
+    assert held.action[0] == 1 and held.state[0] == 2  # argmax of column 2
+    not_done = np.array([False])
+    for reward in (0.0, 1.0):  # two periods in state 2: nothing learned yet
+        held.collect(np.array([reward]))
+        assert held.due(np.array([2]), not_done).size == 0
+    held.collect(np.array([0.5]))
+    due = held.due(np.array([0]), not_done)
+    np.testing.assert_array_equal(due, [0])
+    held.learn(table, due, np.array([0]), not_done, ALPHA)
+    collected = 0.0 + GAMMA * 1.0 + GAMMA ** 2 * 0.5
+    target = collected + GAMMA ** 3 * 0.5  # max of column 0
+    assert table[1, 2] == pytest.approx(0.8 + ALPHA * (target - 0.8))
+
+
+def test_episode_end_ends_the_decision_even_in_the_same_state():
+    held = HeldActions(2, GAMMA)
+    held.choose(small_table(), np.array([0, 1]), np.array([3, 3]), 0.0,
+                np.random.default_rng(0))
+    np.testing.assert_array_equal(held.due(np.array([3, 3]), np.array([False, True])), [1])

@@ -7,13 +7,12 @@ import math
 from hypothesis import given, settings
 from hypothesis import strategies as st
 import numpy as np
-import pytest
-
 from pulltoy_ros.core.control import pulltoy
 from pulltoy_ros.core.errors import ConfigError
 from pulltoy_ros.core.world import (
     BALL_VX, BALL_VY, BALL_X, BALL_Y, Placement, ROBOT_X, ROBOT_Y, ROBOT_YAW, Scenario,
     STATE_SIZE, V_LEFT, V_RIGHT, World, WorldConfig)
+import pytest
 
 CONFIG = WorldConfig()
 
@@ -147,6 +146,45 @@ def test_robot_driving_straight_pushes_the_ball_ahead():
     assert world.state[BALL_X, 0] > -0.2 + 0.3
     assert world.state[BALL_VX, 0] > 1.0, 'a robot at 1 m/s should knock the ball faster'
     assert world.state[BALL_Y, 0] == pytest.approx(0.0, abs=1e-12)
+
+
+def ball_penetration(world: World) -> np.ndarray:
+    """How deep each ball reaches into its robot's square (m; <= 0 when apart)."""
+    s = world.state
+    half = world.config.robot_half_size
+    dx, dy = s[BALL_X] - s[ROBOT_X], s[BALL_Y] - s[ROBOT_Y]
+    cos_yaw, sin_yaw = np.cos(s[ROBOT_YAW]), np.sin(s[ROBOT_YAW])
+    lx, ly = cos_yaw * dx + sin_yaw * dy, cos_yaw * dy - sin_yaw * dx
+    gap = np.hypot(lx - np.clip(lx, -half, half), ly - np.clip(ly, -half, half))
+    inside = (np.abs(lx) < half) & (np.abs(ly) < half)
+    return np.where(inside, world.config.ball_radius + half, world.config.ball_radius - gap)
+
+
+def test_ball_squeezed_against_a_wall_holds_the_robot_back():
+    world = still_world(Placement(0.0, -0.55, -math.pi / 2, 0.0, -0.61))
+    for step in range(40):
+        world.step(np.ones(1), np.ones(1))
+        assert_ball_inside(world, step)
+        assert_robot_inside(world, step)
+        assert ball_penetration(world)[0] < 1e-9, f'step {step}: ball inside the robot'
+    assert world.state[ROBOT_Y, 0] > -0.65 + 2 * CONFIG.ball_radius + CONFIG.robot_half_size - 1e-9
+
+
+@pytest.mark.parametrize('scenario', [Scenario.MOVING_BALL, Scenario.DEFENSE])
+def test_ball_pressed_by_pulltoy_never_ends_a_step_inside_the_robot(scenario):
+    rng = np.random.default_rng(1)
+    world = World(n=512)
+    world.reset(rng, scenario)
+    deep = 0
+    for step in range(300):
+        phi_f = world.bearing_from_front(world.state[BALL_X], world.state[BALL_Y])
+        world.step(*pulltoy(phi_f, 1.2, 1.0))
+        depth = ball_penetration(world)
+        assert depth.max() < CONFIG.ball_radius, f'step {step}: ball centre inside a robot'
+        deep += np.sum(depth > 1e-3)
+        world.reset(rng, scenario, mask=world.scored != 0)
+    # Left: a ball jammed in a corner or against a goal post with the robot at the wall.
+    assert deep <= 1e-4 * world.n * 300, f'{deep} world-steps with a ball > 1 mm deep'
 
 
 def test_robot_moves_at_the_commanded_twist():

@@ -6,11 +6,10 @@ import json
 import math
 
 import numpy as np
-import pytest
-
 from pulltoy_ros.core.errors import ConfigError
 from pulltoy_ros.core.world import WorldConfig
 from pulltoy_ros.tools import cli, experiments
+import pytest
 
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
 CONFIG = WorldConfig()
@@ -149,3 +148,18 @@ def test_faster_fraction_counts_a_miss_as_never_faster():
     assert experiments.faster_fraction(first, second) == 0.25
     assert experiments.faster_fraction(second, first) == 0.25
     assert experiments.tie_fraction(first, second) == 0.5
+
+
+def test_turn_meter_is_zero_straight_ahead_and_positive_when_turning():
+    run = experiments.grid_times(CONFIG, 'pulltoy', [1.0], [0.0, 120.0], [0.8])
+    assert run.turn_variation[0, 0, 0] == 0.0
+    assert run.turn_variation[0, 1, 0] > 0.0
+    assert not np.isnan(run.times).any()
+
+
+def test_compare_reports_turn_variation_per_thruster_gain(compare_json):
+    result, _ = compare_json
+    variations = result['thruster_turn_variation_rad_s_by_gain']
+    assert len(variations) == len(result['thruster_gains'])
+    assert all(v >= 0 for v in variations)
+    assert result['pulltoy_turn_variation_rad_s'] > 0

@@ -1,0 +1,172 @@
+"""
+Lockstep speed of the node graph, next to a bare 3-hop DDS ring, in one run.
+
+``python -m bench.bench_graph [--episodes 150] [--starts 5]`` prints:
+
+- ring: three processes passing one Twist around (``ring/0 -> ring/1 -> ring/2 -> ring/0``),
+  the DDS floor of a 3-hop lockstep loop (target: graph >= 0.8x ring);
+- graph: sim_node + pulltoy_node + learner_node as 3 processes, lockstep ``ball`` training,
+  steps/s including the resets (reset service) between episodes;
+- composed: the same three nodes in one process on one executor (target >= 10,000 steps/s);
+- discovery: from starting the processes to the first step of the loop (median, worst);
+- the per-step cost of each piece of the chain in-process (where the time goes).
+
+Targets are shown, never asserted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+
+RING_SIZE = 3
+RING_WARMUP = 200
+
+
+def ring_member(index: int, rounds: int) -> None:
+    """One process of the ring; member 0 injects the message and times ``rounds`` laps."""
+    from geometry_msgs.msg import Twist
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+
+    from pulltoy_ros.nodes.base import STREAM_QOS
+
+    rclpy.init()
+    node = rclpy.create_node(f'ring_{index}')
+    executor = EventsExecutor()
+    executor.add_node(node)
+    out = node.create_publisher(Twist, f'ring/hop{(index + 1) % RING_SIZE}', STREAM_QOS)
+    laps = [0]
+    times: list[float] = []
+
+    def forward(msg: Twist) -> None:
+        if index == 0:
+            laps[0] += 1
+            if laps[0] in (RING_WARMUP, RING_WARMUP + rounds):
+                times.append(time.perf_counter())
+        out.publish(msg)
+
+    node.create_subscription(Twist, f'ring/hop{index}', forward, STREAM_QOS)
+    try:
+        if index == 0:
+            while out.get_subscription_count() == 0 or node.count_publishers('ring/hop0') == 0:
+                executor.spin_once(timeout_sec=0.01)
+            while laps[0] == 0:  # until the ring is closed: resend the token
+                out.publish(Twist())
+                deadline = time.monotonic() + 0.2
+                while laps[0] == 0 and time.monotonic() < deadline:
+                    executor.spin_once(timeout_sec=0.01)
+            while len(times) < 2:
+                executor.spin_once(timeout_sec=0.1)
+            print(f'RING_RATE={rounds / (times[1] - times[0]):.1f}', flush=True)
+        else:
+            while rclpy.ok():
+                executor.spin_once(timeout_sec=0.1)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def bench_ring(rounds: int) -> float:
+    """Laps per second of the 3-process ring (each lap = one lockstep-like step)."""
+    from pulltoy_ros.testing.harness import RosGraph
+
+    with RosGraph() as graph:
+        others = [graph.start('bench.bench_graph', args=['--ring-member', str(i)], wait=False)
+                  for i in range(1, RING_SIZE)]
+        head = graph.start('bench.bench_graph', wait=False,
+                           args=['--ring-member', '0', '--rounds', str(rounds)])
+        graph.spin_until(lambda: 'RING_RATE=' in head.log() or head.returncode is not None, 120.0,
+                         'the ring result')
+        if 'RING_RATE=' not in head.log():
+            raise RuntimeError(f'ring member 0 failed:\n{head.log()}')
+        rate = float(head.log().split('RING_RATE=')[1].split()[0])
+        del others
+    return rate
+
+
+def bench_graph(episodes: int, composed: bool, seed: int = 0):
+    from pulltoy_ros.tools.bringup import GraphOptions, run_graph
+
+    options = GraphOptions(task='ball', episodes=episodes, seed=seed, composed=composed,
+                           isolated=True, progress=False)
+    return run_graph(options)
+
+
+def profile_chain(repeats: int = 2000) -> list[tuple[str, float]]:
+    """Microseconds per call of each piece a lockstep step runs through, in-process."""
+    from geometry_msgs.msg import Twist
+    import numpy as np
+    from rclpy.serialization import serialize_message
+
+    from pulltoy_ros.core.agent import Agent
+    from pulltoy_ros.core.args import LearnerArgs
+    from pulltoy_ros.core.control import twist_to_wheels
+    from pulltoy_ros.core.world import World, WorldConfig
+    from pulltoy_ros.nodes.messages import odometry_to_state, state_to_odometry
+    from pulltoy_ros.nodes.pulltoy_node import angle_to_twist
+
+    config = WorldConfig()
+    world = World(config)
+    world.reset(np.random.default_rng(0))
+    agent = Agent(LearnerArgs(task='ball'), config)
+    robot, ball = state_to_odometry(world.state[:, 0], config, 0)
+    state = odometry_to_state(robot, ball, config)
+
+    def timed(function) -> float:
+        start = time.perf_counter()
+        for _ in range(repeats):
+            function()
+        return (time.perf_counter() - start) / repeats * 1e6
+
+    return [
+        ('sim: World(N=1).step', timed(lambda: world.step(0.5, 0.4))),
+        ('sim: state_to_odometry (2 msgs)', timed(lambda: state_to_odometry(
+            world.state[:, 0], config, 0))),
+        ('sim: serialize 2 Odometry', timed(lambda: (serialize_message(robot),
+                                                     serialize_message(ball)))),
+        ('sim: twist_to_wheels', timed(lambda: twist_to_wheels(0.3, 1.0, 0.075))),
+        ('learner: odometry_to_state', timed(lambda: odometry_to_state(robot, ball, config))),
+        ('learner: Agent.step', timed(lambda: agent.step(state))),
+        ('pulltoy: angle_to_twist', timed(lambda: angle_to_twist(
+            0.3, 'pulltoy', 1.0, 1.0, 0.075, 1.2))),
+        ('pulltoy: serialize Twist', timed(lambda: serialize_message(Twist()))),
+    ]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
+    parser.add_argument('--ring-member', type=int, default=-1, help=argparse.SUPPRESS)
+    parser.add_argument('--rounds', type=int, default=3000)
+    parser.add_argument('--episodes', type=int, default=150)
+    parser.add_argument('--starts', type=int, default=5, help='bring-ups timed for discovery')
+    args, _ = parser.parse_known_args(argv)
+    if args.ring_member >= 0:
+        ring_member(args.ring_member, args.rounds)
+        return 0
+    ring = bench_ring(args.rounds)
+    graph = bench_graph(args.episodes, composed=False)
+    composed = bench_graph(args.episodes, composed=True)
+    print(f'ring (3 processes, Twist)      {ring:8.0f} steps/s')
+    print(f'graph (3 processes, lockstep)  {graph.steps_per_second:8.0f} steps/s  '
+          f'= {graph.steps_per_second / ring:.2f}x ring (target >= 0.8x)  [{graph.summary()}]')
+    print(f'composed (1 process)           {composed.steps_per_second:8.0f} steps/s  '
+          f'(target >= 10,000)  [{composed.summary()}]')
+    discovery = [graph.discovery] + [bench_graph(2, composed=False, seed=i + 1).discovery
+                                     for i in range(args.starts - 1)]
+    print(f'discovery to first step over {len(discovery)} bring-ups: median '
+          f'{statistics.median(discovery):.2f} s, worst {max(discovery):.2f} s '
+          f'(all: {", ".join(f"{d:.2f}" for d in discovery)})')
+    print('per-step cost in-process (us per call):')
+    for name, micros in profile_chain():
+        print(f'  {name:34s} {micros:7.1f}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,137 @@
+"""recorder_node and player_node over real DDS: no loss, finished files, recovery, replay."""
+
+from __future__ import annotations
+
+from collections import Counter
+from pathlib import Path
+import re
+import shutil
+import signal
+
+from diagnostic_msgs.msg import DiagnosticStatus
+from pulltoy_ros.bag.errors import BagError
+from pulltoy_ros.bag.reader import BagReader
+from pulltoy_ros.bag.recover import recover
+from pulltoy_ros.bag.topics import GRAPH_TOPICS, LATCHED_TOPICS
+from pulltoy_ros.nodes.recorder_node import message_class
+from pulltoy_ros.tools.bringup import GraphOptions, write_params_file
+import pytest
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import get_typestore, Stores
+
+pytestmark = pytest.mark.ros
+TALKER = str(Path(__file__).with_name('talker.py'))
+DEEP = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def published(log: str) -> Counter:
+    return Counter({'/' + topic.lstrip('/'): int(count)
+                    for topic, count in re.findall(r'published (\S+) (\d+)', log)})
+
+
+def recorded(path) -> Counter:
+    with BagReader(path) as reader:
+        return Counter({t: i.count for t, i in reader.topics.items() if i.count})
+
+
+def start_talker(graph, steps: int, rate: float):
+    return graph.start('python', name='talker', args=[TALKER, str(steps), str(rate)])
+
+
+def wait_for_log(graph, process, text: str, timeout: float = 60.0) -> None:
+    graph.spin_until(lambda: text in process.log() or not process.running(), timeout,
+                     f'{text!r} in the log of {process.name}')
+    assert text in process.log(), process.log()
+
+
+@pytest.mark.parametrize('stop_signal', [signal.SIGINT, signal.SIGTERM])
+def test_stop_signal_gives_a_finished_bag_with_every_published_message(
+        ros_graph, tmp_path, stop_signal):
+    bag = tmp_path / 'run.mcap'
+    recorder = ros_graph.start('recorder_node', params={'output': str(bag)})
+    talker = start_talker(ros_graph, 1500, 0.0)
+    wait_for_log(ros_graph, talker, 'done')
+    recorder.interrupt(stop_signal)
+    assert recorder.popen.wait(15) == 0, recorder.log()
+    counts = published(talker.log())
+    assert recorded(bag) == counts
+    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        assert sum(1 for _ in reader.messages()) == sum(counts.values())
+
+
+def test_sigkill_then_recover_keeps_every_message_up_to_the_last_flush(ros_graph, tmp_path):
+    bag = tmp_path / 'killed.mcap'
+    recorder = ros_graph.start('recorder_node', params={'output': str(bag),
+                                                        'flush_period': 0.2})
+    talker = start_talker(ros_graph, 1000, 400.0)
+    wait_for_log(ros_graph, talker, 'done')
+    counts = published(talker.log())
+    probe = tmp_path / 'probe.mcap'
+
+    def flushed_everything() -> bool:
+        # What a kill would leave right now: copy, recover the copy, count.
+        shutil.copy(bag, probe)
+        try:
+            result = recover(probe, tmp_path / 'probe_fixed.mcap')
+            return result.message_count == sum(counts.values())
+        finally:
+            (tmp_path / 'probe_fixed.mcap').unlink(missing_ok=True)
+
+    ros_graph.spin_until(flushed_everything, 10.0, 'the recorder to flush its last chunk')
+    recorder.interrupt(signal.SIGKILL)
+    recorder.popen.wait(5)
+    with pytest.raises(BagError, match='truncated MCAP'):
+        BagReader(bag).open()
+    result = recover(bag)
+    assert recorded(result.path) == counts
+
+
+def test_lockstep_graph_run_is_recorded_without_loss(ros_graph, tmp_path):
+    bag = tmp_path / 'graph.mcap'
+    recorder = ros_graph.start('recorder_node', params={'output': str(bag)})
+    probes = {topic: ros_graph.collect(topic, message_class(GRAPH_TOPICS[topic]), qos=DEEP,
+                                       publishers=0, raw=True)
+              for topic in ('learner/reward', 'pulltoy/angle', 'cmd_vel', 'robot/odom')}
+    episodes = ros_graph.collect('learner/episode', DiagnosticStatus, qos=DEEP, publishers=0)
+    params = write_params_file(GraphOptions(task='ball', episodes=6, mode='pulltoy', seed=3),
+                               tmp_path / 'params.yaml')
+    for node in ('pulltoy_node', 'learner_node'):
+        ros_graph.start(node, params_file=params)
+    # The sim starts stepping once robot/odom has any subscriber: with the recorder (and
+    # this probe) there, it must come last or the learner may miss the first state.
+    ros_graph.wait_for_subscribers('robot/odom', count=3)
+    ros_graph.start('sim_node', params_file=params, wait=False)
+    episodes.wait_for(6, timeout=60.0)
+    steps = sum(int(v.value) for e in episodes.messages for v in e.values if v.key == 'steps')
+    ros_graph.spin_until(lambda: len(probes['cmd_vel']) >= steps, 10.0,
+                         f'the last command ({steps} steps, probes '
+                         f'{ {t: len(p) for t, p in probes.items()} })')
+    recorder.interrupt(signal.SIGINT)
+    assert recorder.popen.wait(15) == 0, recorder.log()
+    counts = recorded(bag)
+    assert counts['/learner/episode'] == 6
+    for topic, probe in probes.items():
+        assert counts['/' + topic] == len(probe), topic
+    assert counts['/robot/odom'] == counts['/ball/odom'] == counts['/clock']
+    assert counts['/cmd_vel'] == steps
+
+
+def test_replay_reproduces_the_topics_and_counts_of_a_bag(ros_graph, chase_bag):
+    path, _ = chase_bag
+    with BagReader(path) as reader:
+        expected = {t: i.count for t, i in reader.topics.items()}
+    probes = {topic: ros_graph.collect(topic, message_class(GRAPH_TOPICS[topic.lstrip('/')]
+                                                            if topic != '/clock' else
+                                                            GRAPH_TOPICS['/clock']),
+                                       qos=LATCHED if topic.lstrip('/') in LATCHED_TOPICS
+                                       else DEEP, publishers=0, raw=True)
+              for topic in expected}
+    player = ros_graph.start('player_node', params={
+        'bag': str(path), 'rate': 20.0, 'clock': True, 'wait_subscribers': 1}, wait=False)
+    ros_graph.spin_until(lambda: all(len(probes[t]) >= n for t, n in expected.items()), 30.0,
+                         'every replayed message')
+    assert player.popen.wait(15) == 0, player.log()
+    assert {t: len(p) for t, p in probes.items()} == expected

@@ -1,0 +1,141 @@
+"""sim_node over DDS: kinematics, reset, walls, command timeout, bad input."""
+
+from __future__ import annotations
+
+import math
+
+from geometry_msgs.msg import PoseStamped, Twist
+from nav_msgs.msg import Odometry
+import numpy as np
+import pytest
+from rosgraph_msgs.msg import Clock
+from std_srvs.srv import SetBool, Trigger
+
+from pulltoy_ros.core.geometry import quaternion_to_yaw
+from pulltoy_ros.core.world import WorldConfig
+from pulltoy_ros.nodes.base import LATCHED_QOS
+
+START = [-0.3, 0.1, 0.0, 0.4, -0.2, 0.0, 0.0]
+PERIOD = WorldConfig().control_period
+
+
+def pose(msg: Odometry) -> tuple[float, float, float]:
+    p = msg.pose.pose
+    return p.position.x, p.position.y, quaternion_to_yaw(p.orientation.x, p.orientation.y,
+                                                         p.orientation.z, p.orientation.w)
+
+
+@pytest.fixture
+def lockstep_sim(ros_graph):
+    ros_graph.start('sim_node', params={'lockstep': True, 'scenario': 'given',
+                                        'placement': START, 'marker_period': 0.0})
+    robot = ros_graph.collect('robot/odom', Odometry, qos=1000)
+    ros_graph.collect('ball/odom', Odometry, qos=1000)
+    ros_graph.publisher('cmd_vel', Twist)
+    robot.wait_for(1)
+    return ros_graph, robot
+
+
+def drive(graph, robot, linear: float, angular: float, steps: int) -> Odometry:
+    twist = Twist()
+    twist.linear.x, twist.angular.z = linear, angular
+    for _ in range(steps):
+        count = len(robot)
+        graph.publish('cmd_vel', twist)
+        robot.wait_for(count + 1)
+    return robot.last
+
+
+def test_lockstep_twist_moves_the_robot_as_the_kinematics_say(lockstep_sim):
+    graph, robot = lockstep_sim
+    assert pose(robot.messages[0]) == pytest.approx(START[:3])
+    last = drive(graph, robot, 0.4, 0.0, 10)
+    assert pose(last) == pytest.approx((START[0] + 0.4 * 10 * PERIOD, START[1], 0.0))
+    assert last.twist.twist.linear.x == pytest.approx(0.4)
+    x, y, _ = pose(last)
+    last = drive(graph, robot, 0.0, 2.0, 8)  # turn on the spot
+    assert pose(last) == pytest.approx((x, y, 2.0 * 8 * PERIOD))
+    stamp = last.header.stamp
+    assert stamp.sec * 10**9 + stamp.nanosec == round(18 * PERIOD * 1e9)
+
+
+def test_lockstep_publishes_clock_and_latched_goals(lockstep_sim):
+    graph, robot = lockstep_sim
+    clock = graph.collect('/clock', Clock, qos=100)
+    drive(graph, robot, 0.1, 0.0, 1)
+    clock.wait_for(1)
+    goals = graph.collect('goal/pose', PoseStamped, qos=LATCHED_QOS)
+    own = graph.collect('own_goal/pose', PoseStamped, qos=LATCHED_QOS)
+    assert goals.wait_for(1)[0].pose.position.x == pytest.approx(0.75)
+    assert own.wait_for(1)[0].pose.position.x == pytest.approx(-0.75)
+
+
+def test_reset_restarts_the_scenario_and_publishes_the_start(lockstep_sim):
+    graph, robot = lockstep_sim
+    drive(graph, robot, 0.5, 1.0, 5)
+    count = len(robot)
+    response = graph.call(Trigger, 'reset')
+    assert response.success and 'stamp_ns=' in response.message
+    start = robot.wait_for(count + 1)[-1]
+    assert pose(start) == pytest.approx(START[:3])
+    stamp = int(response.message.rpartition('stamp_ns=')[2])
+    assert start.header.stamp.sec * 10**9 + start.header.stamp.nanosec == stamp
+    assert pose(drive(graph, robot, 0.4, 0.0, 1))[0] == pytest.approx(START[0] + 0.4 * PERIOD)
+
+
+def test_walls_hold_the_robot(lockstep_sim):
+    graph, robot = lockstep_sim
+    last = drive(graph, robot, 1.2, 0.0, 60)  # 1.8 m towards +x from x = -0.3
+    config = WorldConfig()
+    assert pose(last)[0] == pytest.approx(config.half_length - config.robot_half_size)
+
+
+def test_non_finite_twist_stops_the_robot_and_keeps_stepping(lockstep_sim):
+    graph, robot = lockstep_sim
+    drive(graph, robot, 0.5, 0.0, 2)
+    last = drive(graph, robot, math.nan, 0.0, 1)
+    assert last.twist.twist.linear.x == 0.0
+    assert graph.processes[0].running()
+
+
+def test_pause_holds_a_lockstep_command_until_resumed(lockstep_sim):
+    graph, robot = lockstep_sim
+    assert graph.call(SetBool, 'pause', SetBool.Request(data=True)).success
+    count = len(robot)
+    twist = Twist()
+    twist.linear.x = 0.4
+    graph.publish('cmd_vel', twist)
+    graph.spin_for(0.2)
+    assert len(robot) == count
+    graph.call(SetBool, 'pause', SetBool.Request(data=False))
+    assert pose(robot.wait_for(count + 1)[-1])[0] == pytest.approx(START[0] + 0.4 * PERIOD)
+
+
+def test_real_time_command_timeout_stops_the_robot(ros_graph):
+    ros_graph.start('sim_node', params={'lockstep': False, 'scenario': 'given',
+                                        'placement': START, 'cmd_timeout': 0.2})
+    robot = ros_graph.collect('robot/odom', Odometry, qos=1000)
+    twist = Twist()
+    twist.linear.x = 0.3
+    ros_graph.publish('cmd_vel', twist)
+    ros_graph.spin_until(lambda: robot.last and robot.last.twist.twist.linear.x > 0, 5.0,
+                         'the robot moving')
+    ros_graph.spin_until(lambda: robot.last.twist.twist.linear.x == 0.0, 5.0,
+                         'the robot stopping after cmd_timeout')
+    x = pose(robot.last)[0]
+    assert START[0] < x < START[0] + 0.3 * 1.0
+    stamps = [m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in robot.messages]
+    assert np.diff(stamps) == pytest.approx(PERIOD)
+
+
+def test_bad_parameters_are_refused_remotely(lockstep_sim):
+    graph, _ = lockstep_sim
+    cases = {'ball_radius': (math.nan, 'finite'), 'max_wheel_speed': (-1.0, '>= 0'),
+             'scenario': ('chaos', 'one of'), 'rate': (0.0, '> 0'),
+             'goal_width': (2.0, 'smaller than field_width'), 'seed': (1.5, 'integer'),
+             'placement': ([0.0], '7 values'), 'warp': (1.0, 'unknown parameter')}
+    for name, (value, reason) in cases.items():
+        result = graph.set_parameters('sim_node', {name: value})[0]
+        assert not result.successful, name
+        assert reason.lower() in result.reason.lower(), (name, result.reason)
+    assert graph.set_parameters('sim_node', {'ball_radius': 0.02})[0].successful
