@@ -4,7 +4,7 @@ Bag benchmarks: recorder at the lockstep graph's full rate, analysis throughput.
 Run: ``.venv/bin/python -m bench.bench_bags [--episodes 200] [--sizes 10000 100000 1000000]``.
 
 - ``recorder, lockstep graph``: the 3-process graph (sim, pulltoy, learner in ``pulltoy``
-  mode, lockstep, ``ball`` task) with recorder_node, through the bring-up; published
+  mode, lockstep, ``ball`` task) with recorder_node, started through the harness; published
   counts come from the learner's episodes (one command per step, one state per step plus
   one per episode start), recorded counts from the bag. Target: zero loss.
 - ``recorder, flat-out talker``: test/bag/talker.py publishing the graph's topics as fast
@@ -42,20 +42,41 @@ def recorded_counts(path: Path) -> dict[str, int]:
         return {topic: info.count for topic, info in reader.topics.items()}
 
 
-def bench_lockstep_graph(episodes: int, workdir: Path) -> None:
-    from pulltoy_ros.tools.bringup import GraphOptions, run_graph
+def bench_lockstep_graph(episodes: int, workdir: Path, record: bool = True) -> None:
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    from pulltoy_ros.testing import RosGraph
+    from pulltoy_ros.tools.bringup import GraphOptions, write_params_file
     bag = workdir / 'graph.mcap'
-    result = run_graph(GraphOptions(task='ball', episodes=episodes, mode='pulltoy',
-                                    isolated=True, record=True, bag=str(bag),
-                                    workdir=str(workdir / 'graph'), progress=False))
+    params = write_params_file(GraphOptions(task='ball', episodes=episodes, mode='pulltoy'),
+                               workdir / 'params.yaml')
+    with RosGraph(workdir=workdir / f'graph_{record}') as graph:
+        recorder = graph.start('recorder_node', params={'output': str(bag)}) if record else None
+        done = graph.collect('learner/episode', DiagnosticStatus, qos=1000, publishers=0)
+        for node in ('pulltoy_node', 'learner_node'):
+            graph.start(node, params_file=params)
+        # sim_node last: it starts stepping once robot/odom has any subscriber, and the
+        # recorder must not be the only one (see the report on the bring-up).
+        graph.wait_for_subscribers('robot/odom', count=2 if record else 1)
+        start = time.perf_counter()
+        graph.start('sim_node', params_file=params, wait=False)
+        done.wait_for(episodes, timeout=600.0)
+        wall = time.perf_counter() - start
+        steps = sum(int(v.value) for m in done.messages for v in m.values if v.key == 'steps')
+        if recorder is None:
+            print(f'| lockstep graph without recorder ({episodes} episodes) | '
+                  f'{steps / wall:.0f} steps/s (incl. start-up) | - | - | - |')
+            return
+        recorder.interrupt(signal.SIGINT)
+        recorder.popen.wait(30)
     counts = recorded_counts(bag)
-    steps = result.steps
     expected = {'/cmd_vel': steps, '/robot/odom': steps + episodes,
                 '/learner/episode': episodes}
     lost = {t: n - counts.get(t, 0) for t, n in expected.items()}
     total = sum(counts.values())
-    print(f'| recorder, lockstep graph | {result.steps_per_second:.0f} steps/s | '
-          f'{total / result.wall:.0f} msg/s recorded | {total} messages | lost: {lost} |')
+    print(f'| recorder, lockstep graph ({episodes} episodes) | {steps / wall:.0f} steps/s '
+          f'(incl. start-up) | {total / wall:.0f} msg/s recorded | {total} messages | '
+          f'lost: {lost} |')
 
 
 def bench_talker(steps: int, workdir: Path) -> None:
@@ -128,6 +149,7 @@ def main() -> None:
         workdir = Path(tmp)
         if not args.skip_ros:
             print('| run | rate | throughput | size | loss |\n|---|---|---|---|---|')
+            bench_lockstep_graph(args.episodes, workdir, record=False)
             bench_lockstep_graph(args.episodes, workdir)
             bench_talker(args.talker_steps, workdir)
         bench_analysis(args.sizes, workdir)

@@ -76,7 +76,7 @@ class ActionSet:
         return self.offsets[actions]
 
     def pulltoy_actions(self, ball_angle: np.ndarray) -> np.ndarray:
-        """The action that heads for the ball at each bearing (rad)."""
+        """Return the action that heads for the ball at each bearing (rad)."""
         ball_angle = np.asarray(ball_angle)
         if self.relative_to_ball:
             return np.zeros(ball_angle.shape, dtype=np.intp)

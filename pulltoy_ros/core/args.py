@@ -19,7 +19,7 @@ from pulltoy_ros.core.world import Scenario
 
 
 def option(default, help_text: str):
-    """A field with its ``--help`` text (``pulltoy train`` and the node read it)."""
+    """Declare a field with its ``--help`` text (read by ``pulltoy train`` and the node)."""
     return dataclasses.field(default=default, metadata={'help': help_text})
 
 

@@ -12,7 +12,9 @@ def wrap_angle(angle):
     """Wrap angles to (-pi, pi], so that +pi keeps its sign as in eq. (1.2)."""
     angle = np.asarray(angle, dtype=float)
     # floor is several times cheaper than % on large batches.
-    return angle + TWO_PI * np.floor((np.pi - angle) * (1.0 / TWO_PI))
+    wrapped = angle + TWO_PI * np.floor((np.pi - angle) * (1.0 / TWO_PI))
+    # Rounding can land one ulp above pi for inputs just above -pi; that is pi.
+    return np.minimum(wrapped, np.pi)
 
 
 def bearing(x, y, yaw, target_x, target_y):

@@ -9,18 +9,18 @@ Decisions (held actions)
     A world chooses an action when it enters a discrete state (or starts an episode) and
     holds it while the state index stays the same; each control period still recomputes
     phi_f from the held action (an uneven offset follows the ball). At 40 Hz a robot stays
-    in one of these coarse cells for many periods, and per-period updates of a self-loop
-    ``s' = s`` shrink the taken action's value by gamma each time, so a seeded Pulltoy
-    action soon ranks below untried ones and the greedy policy drifts away from it. So
-    the update is the semi-MDP form of eq. (1.3) over the k periods the action was held:
+    in one coarse cell for many periods, and per-period self-loop updates (s' = s) only
+    pull Q(s, a) towards gamma * Q(s, .). So the update is the semi-MDP form of eq. (1.3)
+    over the k periods the action was held:
     ``Q(s, a) += alpha * (R + gamma**k * max_a' Q(s', a') - Q(s, a))`` with
     ``R = sum_i gamma**i r_(i+1)``; k = 1 is eq. (1.3) exactly. A terminated transition
-    bootstraps 0, a truncated one (time limit) bootstraps from s'.
+    bootstraps 0, a truncated one (time limit) bootstraps from s'. docs/learning.md has
+    the measured comparison with per-period decisions.
 Duplicates
     When several worlds update the same (s, a) in one batched step, the entry moves by
     alpha times the *mean* of their TD errors (all computed from the table before the
     step), i.e. one update towards their average target. The mean is grouped without a
-    sort: every world writes its id into a scratch array at its flat (s, a) index, reads
+    sort: every world writes its id into a scratch array at its flat (a, s) index, reads
     back the id that stayed (any one of the writers, numpy does not say which, and it does
     not matter), and ``np.bincount`` sums TD errors and counts per surviving id.
 Action choice
@@ -32,8 +32,9 @@ Initial values
     ``zero``: all 0. ``pulltoy``: the plain Pulltoy policy (continuous angle to the ball)
     is rolled out for ``init_episodes`` episodes with the task's reward; Q[s, pulltoy
     action of s] = mean discounted return from the entries into s, the other actions
-    ``init_gap`` lower; unvisited states get ``init_gap`` for the Pulltoy action and 0 for
-    the others. The greedy policy of a seeded table is therefore Pulltoy everywhere.
+    ``(1 - init_gap)`` times that; states Pulltoy never entered or earned nothing from get
+    ``PULLTOY_PREFERENCE`` for the Pulltoy action and 0 for the others. The greedy policy
+    of a seeded table is therefore Pulltoy everywhere.
 Seeds
     :func:`generators` derives the independent streams of a run from ``LearnerArgs.seed``.
 """
@@ -76,7 +77,8 @@ def greedy_actions(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def select_actions(table: np.ndarray, states: np.ndarray, epsilon: float,
                    rng: np.random.Generator) -> np.ndarray:
     """Epsilon-greedy actions of the (N,) state indices; see the module docstring for ties."""
-    greedy, tied = greedy_actions(np.take(table, states, axis=1))
+    # Indices come from StateSpace.observe, always in range: 'clip' skips the bounds check.
+    greedy, tied = greedy_actions(np.take(table, states, axis=1, mode='clip'))
     explore = rng.random(len(states)) < epsilon
     random_actions = rng.integers(0, table.shape[0], len(states))
     return np.where(explore | tied, random_actions, greedy)
@@ -97,7 +99,7 @@ def td_update(table: np.ndarray, states: np.ndarray, actions: np.ndarray,
         raise ValueError('td_update needs a C-contiguous Q-table')
     flat_table = table.reshape(-1)
     flat = actions * table.shape[1] + states
-    bootstrap = np.take(table, next_states, axis=1).max(axis=0)
+    bootstrap = np.take(table, next_states, axis=1, mode='clip').max(axis=0)
     bootstrap[terminated] = 0.0
     td_error = rewards + discount * bootstrap - flat_table[flat]
     if len(flat) == 1:
@@ -133,7 +135,7 @@ class HeldActions:
         self.discount *= self.gamma
 
     def due(self, next_index: np.ndarray, done: np.ndarray) -> np.ndarray:
-        """Indices of the worlds whose decision ends: new state index, or episode over."""
+        """Return the worlds whose decision ends: new state index, or episode over."""
         return np.flatnonzero(done | (next_index != self.state))
 
     def learn(self, table: np.ndarray, worlds: np.ndarray, next_index: np.ndarray,
@@ -144,7 +146,7 @@ class HeldActions:
 
     def choose(self, table: np.ndarray, worlds: np.ndarray, index: np.ndarray,
                epsilon: float, rng: np.random.Generator) -> None:
-        """New epsilon-greedy decisions for ``worlds`` in their current state ``index``."""
+        """Take new epsilon-greedy decisions for ``worlds`` in their current state ``index``."""
         if len(worlds) == 0:
             return
         states = index[worlds]

@@ -74,6 +74,9 @@ def load_table(path: str | Path, args: LearnerArgs | None = None
                ) -> tuple[np.ndarray, dict[str, Any]]:
     """Table and metadata from ``path``, checked against ``args`` when given."""
     path = Path(path)
+    if path.is_file() and not zipfile.is_zipfile(path):
+        raise QTableError(f'Q-table file {path} is missing, truncated or corrupt: not an .npz '
+                          '(zip) archive')
     try:
         with np.load(path, allow_pickle=False) as data:
             missing = {'table', 'metadata'} - set(data.files)
@@ -114,7 +117,7 @@ def load_table(path: str | Path, args: LearnerArgs | None = None
 
 
 def args_from_metadata(path: str | Path, meta: dict[str, Any], **overrides: Any) -> LearnerArgs:
-    """The LearnerArgs a table was trained with (problem fields and hyper-parameters)."""
+    """Rebuild the LearnerArgs a table was trained with (problem and hyper-parameters)."""
     known = {f.name for f in dataclasses.fields(LearnerArgs)}
     values = {k: v for k, v in meta.get('hyper', {}).items() if k in known}
     values.update({k: tuple(v) if isinstance(v, list) else v

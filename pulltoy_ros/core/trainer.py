@@ -4,9 +4,10 @@ Vectorized Q-learning over ``num_worlds`` worlds with autoreset (the ``pulltoy t
 Every step: one Pulltoy period under each world's held action, rewards, the batched
 eq. (1.3) update for the worlds whose decision ended (new state index or episode end, see
 :mod:`pulltoy_ros.core.qlearning`), restart of the finished worlds from the task's
-scenario, then new epsilon-greedy decisions (epsilon by episodes completed) for them. Finished episodes are appended to the learning curve in world order
-within a step; training stops at the first step that brings the count to ``episodes``
-(so it may overshoot by fewer than ``num_worlds``). Every ``eval_every`` episodes the
+scenario, then new epsilon-greedy decisions (epsilon by episodes completed) for them.
+Finished episodes are appended to the learning curve in world order within a step;
+training stops at the first step that brings the count to ``episodes`` (so it may
+overshoot by fewer than ``num_worlds``). Every ``eval_every`` episodes the
 greedy policy is evaluated on ``eval_starts`` fixed starts drawn from ``eval_seed``
 (:func:`evaluate`), which never touches the training random streams.
 """

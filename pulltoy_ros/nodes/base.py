@@ -19,8 +19,10 @@ import math
 import sys
 from typing import Any, Callable, Iterable, Sequence
 
-import rclpy
+from pulltoy_ros.core.errors import ConfigError
+from pulltoy_ros.core.world import WorldConfig
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
@@ -28,9 +30,6 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-from pulltoy_ros.core.errors import ConfigError
-from pulltoy_ros.core.world import WorldConfig
 
 # Latched data (goal poses): late joiners get the last sample (nav2's map profile).
 LATCHED_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
@@ -90,7 +89,7 @@ def main_of(node_class: type[Node]) -> Callable[[list[str] | None], None]:
 
 
 def steady_clock() -> Clock:
-    """A clock for timers that must tick even while sim time stands still (lockstep)."""
+    """Return a clock for timers that must tick while sim time stands still (lockstep)."""
     return Clock(clock_type=ClockType.STEADY_TIME)
 
 
@@ -258,7 +257,7 @@ WORLD_DEFAULTS = WorldConfig()
 
 
 def world_parameters() -> dict[str, Param]:
-    """A :class:`Param` per :class:`WorldConfig` field (``rate`` replaces control_period)."""
+    """Return a :class:`Param` per :class:`WorldConfig` field (``rate``: control_period)."""
     table = {}
     for field in dataclasses.fields(WorldConfig):
         if field.name == 'control_period':
@@ -274,7 +273,7 @@ def world_parameters() -> dict[str, Param]:
 
 
 def world_config(values: dict[str, Any]) -> WorldConfig:
-    """The :class:`WorldConfig` of a node's parameter values; raises ConfigError."""
+    """Return the :class:`WorldConfig` of a node's parameter values; raise ConfigError."""
     fields = {field.name: values[field.name] for field in dataclasses.fields(WorldConfig)
               if field.name in values}
     return WorldConfig(**fields, control_period=1.0 / values['rate'])

@@ -24,17 +24,17 @@ from pathlib import Path
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
-from rclpy.callback_groups import ReentrantCallbackGroup
-from std_msgs.msg import Float64
-from std_srvs.srv import Trigger
-
 from pulltoy_ros.core.agent import Agent, Mode
 from pulltoy_ros.core.args import LearnerArgs
 from pulltoy_ros.core.errors import ConfigError
 from pulltoy_ros.nodes.base import (
-    any_value, HeldPublisher, LATCHED_QOS, main_of, non_negative, non_negative_finite, one_of, Param, ParameterNode, STREAM_QOS,
-    WARN_PERIOD, world_config, world_config_reason, world_parameters)
+    any_value, HeldPublisher, LATCHED_QOS, main_of, non_negative, non_negative_finite, one_of,
+    Param, ParameterNode, STREAM_QOS, WARN_PERIOD, world_config, world_config_reason,
+    world_parameters)
 from pulltoy_ros.nodes.messages import odometry_to_state, time_ns
+from rclpy.callback_groups import ReentrantCallbackGroup
+from std_msgs.msg import Float64
+from std_srvs.srv import Trigger
 
 MODES = {'train': Mode.TRAIN, 'eval': Mode.GREEDY, 'pulltoy': Mode.PULLTOY}
 TRAINER_ONLY = {'num_worlds', 'eval_every', 'eval_starts', 'eval_seed', 'episodes'}
@@ -43,7 +43,7 @@ LEARNER_DEFAULTS = LearnerArgs()
 
 
 def learner_parameters() -> dict[str, Param]:
-    """A :class:`Param` per node-relevant :class:`LearnerArgs` field, with its help text."""
+    """Return a :class:`Param` per node-relevant :class:`LearnerArgs` field."""
     table = {}
     for field in dataclasses.fields(LearnerArgs):
         if field.name in TRAINER_ONLY:
@@ -62,7 +62,7 @@ def learner_parameters() -> dict[str, Param]:
 
 
 def learner_args(values: dict) -> LearnerArgs:
-    """The :class:`LearnerArgs` of the node's parameter values; raises ConfigError."""
+    """Return the :class:`LearnerArgs` of the node's parameter values; raise ConfigError."""
     fields = {f.name: values[f.name] for f in dataclasses.fields(LearnerArgs) if f.name in values}
     fields['ball_edges'] = tuple(fields['ball_edges'])
     fields['goal_edges'] = tuple(fields['goal_edges'])
@@ -164,7 +164,8 @@ class LearnerNode(ParameterNode):
             self.angle_pub.publish(Float64(data=self.last_angle))
             return
         result = self.agent.step(state)
-        self.reward_pub.publish(Float64(data=result.reward))
+        if self.reward_pub.get_subscription_count():  # nobody listening: skip the work
+            self.reward_pub.publish(Float64(data=result.reward))
         if result.done:
             self.end_episode()
         else:

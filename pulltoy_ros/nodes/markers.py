@@ -11,11 +11,10 @@ from __future__ import annotations
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point
 import numpy as np
-from visualization_msgs.msg import Marker, MarkerArray
-
 from pulltoy_ros.core.geometry import yaw_to_quaternion
 from pulltoy_ros.core.world import BALL_X, BALL_Y, ROBOT_X, ROBOT_Y, ROBOT_YAW, WorldConfig
 from pulltoy_ros.nodes.messages import FIELD_FRAME
+from visualization_msgs.msg import Marker, MarkerArray
 
 WALLS, GOALS, ROBOT, BALL = range(4)
 LINE_WIDTH = 0.01  # m

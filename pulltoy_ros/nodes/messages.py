@@ -34,8 +34,9 @@ def time_ns(stamp: Time) -> int:
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
-def _odometry(stamp_ns: int, child: str, x: float, y: float, yaw: float) -> Odometry:
-    msg = Odometry()
+def _odometry(stamp_ns: int, child: str, x: float, y: float, yaw: float,
+              msg: Odometry | None = None) -> Odometry:
+    msg = Odometry() if msg is None else msg
     msg.header.stamp = time_msg(stamp_ns)
     msg.header.frame_id = FIELD_FRAME
     msg.child_frame_id = child
@@ -46,19 +47,22 @@ def _odometry(stamp_ns: int, child: str, x: float, y: float, yaw: float) -> Odom
     return msg
 
 
-def state_to_odometry(state: np.ndarray, config: WorldConfig,
-                      stamp_ns: int) -> tuple[Odometry, Odometry]:
+def state_to_odometry(state: np.ndarray, config: WorldConfig, stamp_ns: int,
+                      out: tuple[Odometry, Odometry] | None = None) -> tuple[Odometry, Odometry]:
     """
     Return ``(robot_odom, ball_odom)`` for one world's state vector (shape (9,)).
 
     The robot's twist is in its body frame (``linear.x`` forward, ``angular.z`` CCW); the
-    ball's frame has the field's orientation, so its twist is the field velocity.
+    ball's frame has the field's orientation, so its twist is the field velocity. ``out``
+    (two messages to overwrite) spares a publisher building two new messages every step.
     """
-    robot = _odometry(stamp_ns, ROBOT_FRAME, state[ROBOT_X], state[ROBOT_Y], state[ROBOT_YAW])
+    robot_out, ball_out = out if out is not None else (None, None)
+    robot = _odometry(stamp_ns, ROBOT_FRAME, state[ROBOT_X], state[ROBOT_Y], state[ROBOT_YAW],
+                      robot_out)
     linear, angular = wheels_to_twist(state[V_RIGHT], state[V_LEFT], config.wheel_separation)
     robot.twist.twist.linear.x = float(linear)
     robot.twist.twist.angular.z = float(angular)
-    ball = _odometry(stamp_ns, BALL_FRAME, state[BALL_X], state[BALL_Y], 0.0)
+    ball = _odometry(stamp_ns, BALL_FRAME, state[BALL_X], state[BALL_Y], 0.0, ball_out)
     ball.twist.twist.linear.x = float(state[BALL_VX])
     ball.twist.twist.linear.y = float(state[BALL_VY])
     return robot, ball

@@ -11,14 +11,13 @@ robot (a zero Twist, so a lockstep loop keeps turning) with a throttled warning.
 from __future__ import annotations
 
 from geometry_msgs.msg import Twist
-from std_msgs.msg import Float64
-
 from pulltoy_ros.core.control import limit_wheels, pulltoy, thruster, wheels_to_twist
 from pulltoy_ros.core.errors import ConfigError
 from pulltoy_ros.core.world import WorldConfig
 from pulltoy_ros.nodes.base import (
-    HeldPublisher, main_of, non_negative_finite, one_of, Param, ParameterNode, positive_finite, STREAM_QOS,
-    WARN_PERIOD)
+    HeldPublisher, main_of, non_negative_finite, one_of, Param, ParameterNode, positive_finite,
+    STREAM_QOS, WARN_PERIOD)
+from std_msgs.msg import Float64
 
 DEFAULTS = WorldConfig()
 

@@ -21,10 +21,6 @@ from __future__ import annotations
 from geometry_msgs.msg import PoseStamped, Twist
 from nav_msgs.msg import Odometry
 import numpy as np
-from rosgraph_msgs.msg import Clock
-from std_srvs.srv import SetBool, Trigger
-from visualization_msgs.msg import MarkerArray
-
 from pulltoy_ros.core.control import twist_to_wheels
 from pulltoy_ros.core.errors import ConfigError
 from pulltoy_ros.core.world import Placement, Scenario, World
@@ -34,6 +30,9 @@ from pulltoy_ros.nodes.base import (
     world_parameters)
 from pulltoy_ros.nodes.markers import field_markers, update_markers
 from pulltoy_ros.nodes.messages import goal_pose, state_to_odometry
+from rosgraph_msgs.msg import Clock
+from std_srvs.srv import SetBool, Trigger
+from visualization_msgs.msg import MarkerArray
 
 MATCH_POLL = 0.02  # s between checks for the lockstep peers
 
@@ -70,6 +69,7 @@ class SimNode(ParameterNode):
         self.pending_command: tuple[float, float] | None = None
         self.next_marker_ns = 0
         self.peers_matched = False
+        self.odom_msgs = (Odometry(), Odometry())
         self._start_episode()
         self.robot_pub = self.create_publisher(Odometry, 'robot/odom', STREAM_QOS)
         self.ball_pub = self.create_publisher(Odometry, 'ball/odom', STREAM_QOS)
@@ -91,7 +91,8 @@ class SimNode(ParameterNode):
     # -- stepping ---------------------------------------------------------------------
 
     def _odom(self):
-        return state_to_odometry(self.world.state[:, 0], self.world.config, self.sim_ns)
+        return state_to_odometry(self.world.state[:, 0], self.world.config, self.sim_ns,
+                                 self.odom_msgs)
 
     def _start_episode(self) -> None:
         scenario = Scenario.parse(self.values['scenario'])
@@ -107,9 +108,11 @@ class SimNode(ParameterNode):
         robot, ball = self._odom()
         self.robot_pub.publish(robot)
         self.ball_pub.publish(ball)
-        if self.values['publish_clock']:
+        # Unheard topics are skipped: rclpy would serialize them for nobody.
+        if self.values['publish_clock'] and self.clock_pub.get_subscription_count():
             self.clock_pub.publish(Clock(clock=robot.header.stamp))
-        if self.marker_period_ns and self.sim_ns >= self.next_marker_ns:
+        if (self.marker_period_ns and self.sim_ns >= self.next_marker_ns
+                and self.marker_pub.get_subscription_count()):
             self.next_marker_ns = self.sim_ns + self.marker_period_ns
             self.marker_pub.publish(update_markers(self.markers, self.world.state[:, 0],
                                                    robot.header.stamp))

@@ -15,9 +15,8 @@ from __future__ import annotations
 
 from typing import Iterator
 
-import pytest
-
 from pulltoy_ros.testing.harness import allocate_domain, DomainLease, RosGraph
+import pytest
 
 
 @pytest.fixture(scope='session')
@@ -29,6 +28,6 @@ def ros_domain() -> Iterator[DomainLease]:
 
 @pytest.fixture
 def ros_graph(ros_domain: DomainLease, tmp_path) -> Iterator[RosGraph]:
-    """A :class:`RosGraph` in the session's domain, logs under the test's ``tmp_path``."""
+    """Yield a :class:`RosGraph` in the session's domain, logs under ``tmp_path``."""
     with RosGraph(lease=ros_domain, workdir=tmp_path) as graph:
         yield graph

@@ -205,7 +205,7 @@ class NodeProcess:
         return self.popen.poll() is None
 
     def log(self, tail: int = 4000) -> str:
-        """The last ``tail`` characters the process printed."""
+        """Return the last ``tail`` characters the process printed."""
         try:
             return self.log_path.read_text(errors='replace')[-tail:]
         except OSError:
@@ -394,7 +394,8 @@ class RosGraph:
         lines = []
         for process in self.processes:
             state = 'running' if process.running() else f'exit {process.returncode}'
-            lines.append(f'\n--- {process.name} ({state}) {process.log_path}:\n{process.log(1500)}')
+            lines.append(f'\n--- {process.name} ({state}) {process.log_path}:\n'
+                         f'{process.log(1500)}')
         return ''.join(lines)
 
     def wait_for_node(self, name: str, timeout: float = 15.0) -> None:
@@ -473,6 +474,18 @@ class RosGraph:
         request.parameters = [Parameter(key, value=value).to_parameter_msg()
                               for key, value in values.items()]
         return self.call(SetParameters, f'{node_name}/set_parameters', request, timeout).results
+
+    def sync_with(self, node_name: str, timeout: float = 10.0) -> None:
+        """
+        Wait until ``node_name`` has matched every reader the probe created so far.
+
+        A subscription seeing a publisher (``collect``) is only the reader's half of the
+        match: the remote writer may not know the reader yet, and a volatile sample written
+        in between is lost. A service round trip closes the gap: the probe announces its
+        readers in order, so a node that answers the (later) client's reader has matched
+        the earlier ones too.
+        """
+        self.get_parameters(node_name, ['use_sim_time'], timeout)
 
     def get_parameters(self, node_name: str, names: Sequence[str],
                        timeout: float = 10.0) -> dict[str, Any]:

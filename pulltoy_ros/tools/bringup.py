@@ -95,7 +95,7 @@ def default_params_file() -> Path:
 
 
 def node_parameters(options: GraphOptions) -> dict[str, dict[str, Any]]:
-    """The per-node values the options impose on the params file."""
+    """Return the per-node values the options impose on the params file."""
     values = {
         'sim_node': {'lockstep': options.lockstep, 'seed': options.seed,
                      'scenario': Task.parse(options.task).scenario.value},
@@ -122,7 +122,7 @@ def write_params_file(options: GraphOptions, path: Path) -> Path:
 
 
 def episode_record(status) -> dict[str, Any]:
-    """The key/values of a learner/episode DiagnosticStatus as Python values."""
+    """Return the key/values of a learner/episode DiagnosticStatus as Python values."""
     record: dict[str, Any] = {}
     for pair in status.values:
         if pair.key == 'success':
@@ -149,7 +149,10 @@ def run_graph(options: GraphOptions) -> GraphResult:
     tmp = None if options.workdir else tempfile.TemporaryDirectory(prefix='pulltoy_graph_')
     workdir = Path(options.workdir or tmp.name)
     workdir.mkdir(parents=True, exist_ok=True)
-    params = write_params_file(options, workdir / 'params.yaml')
+    # The sim starts paused so that the probe matches first (see _drive).
+    sim = {**options.overrides.get('sim_node', {}), 'start_paused': True}
+    paused = dataclasses.replace(options, overrides={**options.overrides, 'sim_node': sim})
+    params = write_params_file(paused, workdir / 'params.yaml')
     lease = None
     env = None
     if not options.isolated:
@@ -158,7 +161,7 @@ def run_graph(options: GraphOptions) -> GraphResult:
         env.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', str(PROFILE_FILE))
     previous_sigterm = signal.signal(signal.SIGTERM, _terminate_on_sigterm)
     try:
-        with RosGraph(lease=lease, workdir=workdir, probe_name='pulltoy_bringup', env=env) as graph:
+        with RosGraph(lease, workdir, probe_name='pulltoy_bringup', env=env) as graph:
             return _drive(graph, options, params)
     finally:
         signal.signal(signal.SIGTERM, previous_sigterm)
@@ -169,6 +172,7 @@ def run_graph(options: GraphOptions) -> GraphResult:
 def _drive(graph, options: GraphOptions, params: Path) -> GraphResult:
     from diagnostic_msgs.msg import DiagnosticStatus
     from std_msgs.msg import Float64
+    from std_srvs.srv import SetBool
 
     started = time.monotonic()
     episodes = graph.collect('learner/episode', DiagnosticStatus, qos=100, publishers=0)
@@ -180,6 +184,7 @@ def _drive(graph, options: GraphOptions, params: Path) -> GraphResult:
 
     reward_sub = graph.node.create_subscription(Float64, 'learner/reward', on_reward, 10)
     if options.record and RECORDER_MODULE.exists():
+        # Hook for the recorder (issue 5): it must be matched before the sim is resumed.
         bag = options.bag or str(Path('bags') / time.strftime('graph_%Y%m%d_%H%M%S'))
         graph.start('recorder_node', params={'output': bag}, params_file=params)
     if options.composed:
@@ -189,6 +194,13 @@ def _drive(graph, options: GraphOptions, params: Path) -> GraphResult:
             graph.start(name, params_file=params, wait=False)
     for name in NODES:
         graph.wait_for_node(name, timeout=30.0)
+    # The sim starts paused: resume only once the probe hears the learner, so no episode
+    # is lost to late discovery.
+    graph.spin_until(lambda: episodes.subscription.get_publisher_count() > 0
+                     and reward_sub.get_publisher_count() > 0, 30.0,
+                     "the learner's learner/episode and learner/reward")
+    graph.sync_with('learner_node')
+    graph.call(SetBool, 'pause', SetBool.Request(data=False), timeout=30.0)
     graph.spin_until(lambda: bool(first_step), 30.0, 'the first step of the graph')
     graph.node.destroy_subscription(reward_sub)  # the probe should not slow the loop
     discovery = first_step[0] - started
@@ -210,7 +222,7 @@ def _drive(graph, options: GraphOptions, params: Path) -> GraphResult:
 
 
 def run_main_job(out: str | os.PathLike = 'out/main', episodes: int = 200) -> GraphResult:
-    """The README's main-job part: a short lockstep ``ball_to_goal`` learning run."""
+    """Run the README's main-job part: a short lockstep ``ball_to_goal`` learning run."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     options = GraphOptions(task='ball_to_goal', episodes=episodes, isolated=True,

@@ -20,7 +20,7 @@ VERBS = {
     'recover': ('pulltoy_ros.tools.bag_recover', 'rebuild a bag whose writer was killed'),
     'replay': ('pulltoy_ros.tools.bag_replay', 'republish a bag with its timing'),
     'analyze': ('pulltoy_ros.tools.bag_analyze', 'report and paper figures from bags'),
-    'graph': ('pulltoy_ros.tools.bringup', 'run the node graph (lockstep learning) without launch'),
+    'graph': ('pulltoy_ros.tools.bringup', 'run the node graph (lockstep learning), no launch'),
     'train': ('pulltoy_ros.tools.train', 'Q-learning in many worlds; writes a Q-table'),
     'evaluate': ('pulltoy_ros.tools.evaluate', 'greedy success of a Q-table on fixed starts'),
     'learn-report': ('pulltoy_ros.tools.learn_report', 'the learning experiments (Fig 1.4, 1.5)'),

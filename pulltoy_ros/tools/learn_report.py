@@ -53,12 +53,13 @@ class Budget:
     num_worlds: int
     eval_points: int
     eval_starts: int
+    init_episodes: int = 4096
 
     @classmethod
     def make(cls, quick: bool) -> Budget:
         if quick:
-            return cls({'ball': 10000, 'ball_to_goal': 16000, 'offense': 16000,
-                        'defense': 16000}, 2048, 8, 256)
+            return cls({'ball': 8000, 'ball_to_goal': 12000, 'offense': 12000,
+                        'defense': 12000}, 2048, 6, 256)
         return cls({'ball': 60000, 'ball_to_goal': 160000, 'offense': 160000,
                     'defense': 160000}, 4096, 16, 512)
 
@@ -67,7 +68,8 @@ class Budget:
         return LearnerArgs(task=task, actions=actions, init=init, alpha=0.1,
                            episodes=episodes, epsilon_decay_episodes=episodes // 2,
                            num_worlds=self.num_worlds, eval_every=episodes // self.eval_points,
-                           eval_starts=self.eval_starts, **extra)
+                           eval_starts=self.eval_starts, init_episodes=self.init_episodes,
+                           **extra)
 
 
 def threshold_crossing(result: TrainResult, threshold: float) -> dict[str, Any]:
@@ -146,14 +148,14 @@ def criteria(budget: Budget, tables: dict) -> tuple[dict, dict]:
 
 
 def collapse_velocity(problem: Problem, table: np.ndarray) -> np.ndarray:
-    """The table with Q averaged over the ball-velocity digit (the last, fastest one)."""
+    """Average Q over the ball-velocity digit (the last, fastest one) of ``table``."""
     shaped = table.reshape(len(table), -1, VELOCITY_CLASSES)
     return np.repeat(shaped.mean(axis=2, keepdims=True), VELOCITY_CLASSES, axis=2).reshape(
         table.shape)
 
 
 def velocity_use(budget: Budget) -> dict[str, Any]:
-    """Does a table trained on moving balls use the velocity digit? Evaluate with/without."""
+    """Check whether a table trained on moving balls uses the velocity digit."""
     args = budget.args('ball', 'uneven', 'pulltoy', scenario='moving_ball')
     result = train(args)
     problem = Problem.from_args(args)
@@ -272,7 +274,7 @@ def markdown(report: dict) -> str:
             crossing = run['to_threshold']
             episodes = '-' if crossing['episodes'] is None else crossing['episodes']
             wall = '-' if crossing['wall_seconds'] is None else f"{crossing['wall_seconds']:.2f}"
-            lines.append(f"| {task} (>= {THRESHOLDS[task]}) | {name} | "
+            lines.append(f'| {task} (>= {THRESHOLDS[task]}) | {name} | '
                          f"{run['evaluations'][0]['success_rate']:.3f} | "
                          f"{run['final_success']:.3f} | {episodes} | {wall} | "
                          f"{run['train_seconds']:.1f} | {run['steps_per_second'] / 1e6:.2f} |")
@@ -303,7 +305,7 @@ def markdown(report: dict) -> str:
         steps = values['mean_steps_to_catch']
         lines.append(f"| {name} | {values['success']:.3f} | "
                      f"{'-' if steps is None else f'{steps:.1f}'} |")
-    lines += ['', f"Greedy action differs between velocity classes in "
+    lines += ['', 'Greedy action differs between velocity classes in '
               f"{100 * velocity['states_whose_action_depends_on_velocity']:.1f} % of the "
               'states (ball angle, ball distance, goal angle, goal distance).', '']
     return '\n'.join(lines)

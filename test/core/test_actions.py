@@ -5,10 +5,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pytest
 
 from pulltoy_ros.core.actions import ActionKind, ActionSet
 from pulltoy_ros.core.errors import ConfigError
+import pytest
 
 
 def test_uneven_set_is_dense_around_the_ball_bearing():

@@ -5,7 +5,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from pulltoy_ros.core.agent import Agent, EpisodeResult, Mode
 from pulltoy_ros.core.args import LearnerArgs
@@ -13,6 +12,7 @@ from pulltoy_ros.core.errors import ConfigError, QTableError
 from pulltoy_ros.core.qlearning import generators
 from pulltoy_ros.core.trainer import train
 from pulltoy_ros.core.world import STATE_SIZE, World
+import pytest
 
 ARGS = LearnerArgs(init='zero', actions='even', num_worlds=1, episodes=6, eval_every=0,
                    epsilon_start=0.5, epsilon_decay_episodes=4, init_episodes=64)

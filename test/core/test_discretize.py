@@ -5,14 +5,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pytest
 
 from pulltoy_ros.core.discretize import (
-    angle_bins, ANGLE_BINS, bin_centres, check_edges, distance_bins, StateSpace,
+    ANGLE_BINS, angle_bins, bin_centres, check_edges, distance_bins, StateSpace,
     VELOCITY_CLASSES)
 from pulltoy_ros.core.errors import ConfigError
 from pulltoy_ros.core.world import (
     BALL_VX, BALL_VY, BALL_X, BALL_Y, ROBOT_X, ROBOT_Y, ROBOT_YAW, STATE_SIZE, WorldConfig)
+import pytest
 
 SPACE = StateSpace()
 HALF = WorldConfig().robot_half_size
@@ -25,10 +25,9 @@ def make_state(ball_angle, ball_distance, goal_angle, goal_distance, velocity=(0
 
     ``velocity`` is (along, across) the front->ball line, in m/s.
     """
+    values = (ball_angle, ball_distance, goal_angle, goal_distance, *velocity)
     ball_angle, ball_distance, goal_angle, goal_distance, along, across = (
-        np.ravel(v) for v in np.broadcast_arrays(
-            *(np.asarray(v, dtype=float) for v in (ball_angle, ball_distance, goal_angle,
-                                                    goal_distance, *velocity))))
+        np.ravel(v) for v in np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in values)))
     n = ball_angle.size
     # Front point on a circle around the goal, heading chosen so the goal is at goal_angle.
     front_x = GOAL_X - goal_distance

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from pulltoy_ros.core.args import LearnerArgs
 from pulltoy_ros.core.episodes import Problem
 from pulltoy_ros.core.errors import ConfigError
 from pulltoy_ros.core.qlearning import (
     generators, greedy_actions, HeldActions, initial_table, select_actions, td_update)
+import pytest
 
 ALPHA, GAMMA = 0.5, 0.9
 

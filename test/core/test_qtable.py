@@ -6,11 +6,11 @@ import json
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from pulltoy_ros.core.args import LearnerArgs
 from pulltoy_ros.core.errors import QTableError
 from pulltoy_ros.core.qtable import args_from_metadata, FORMAT_VERSION, load_table, save_table
+import pytest
 
 ARGS = LearnerArgs(init='zero', alpha=0.3)
 

@@ -5,13 +5,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pytest
 
 from pulltoy_ros.core.discretize import StateSpace
 from pulltoy_ros.core.errors import ConfigError
 from pulltoy_ros.core.tasks import Rewards, Task
 from pulltoy_ros.core.world import (
     BALL_X, BALL_Y, ROBOT_X, ROBOT_Y, ROBOT_YAW, Scenario, STATE_SIZE, WorldConfig)
+import pytest
 
 CONFIG = WorldConfig()
 SPACE = StateSpace(CONFIG)
@@ -27,7 +27,7 @@ def state(robot_x, robot_y, yaw, ball_x, ball_y):
 
 
 def ball_ahead(front_x, front_y, yaw, distance):
-    """A state whose ball is ``distance`` straight ahead of the front edge centre."""
+    """Build a state whose ball is ``distance`` straight ahead of the front edge centre."""
     robot_x, robot_y = front_x - HALF * math.cos(yaw), front_y - HALF * math.sin(yaw)
     return state(robot_x, robot_y, yaw, front_x + distance * math.cos(yaw),
                  front_y + distance * math.sin(yaw))

@@ -29,9 +29,11 @@ def test_colcon_build_installs_the_three_executables_where_ros2_run_looks(tmp_pa
     source = tmp_path / 'src' / 'pulltoy_ros'
     source.mkdir(parents=True)
     for name in PACKAGE_FILES:
-        copy = shutil.copytree if (REPO / name).is_dir() else shutil.copy2
-        kwargs = {'ignore': shutil.ignore_patterns('__pycache__')} if copy is shutil.copytree else {}
-        copy(REPO / name, source / name, **kwargs)
+        if (REPO / name).is_dir():
+            shutil.copytree(REPO / name, source / name,
+                            ignore=shutil.ignore_patterns('__pycache__'))
+        else:
+            shutil.copy2(REPO / name, source / name)
     colcon = Path(sys.executable).parent / 'colcon'
     build = subprocess.run([str(colcon), 'build', '--base-paths', 'src'], cwd=tmp_path,
                            capture_output=True, text=True, timeout=120)

@@ -5,11 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticStatus
-import numpy as np
 from nav_msgs.msg import Odometry
-from std_msgs.msg import Float64
-from std_srvs.srv import SetBool
-
+import numpy as np
 from pulltoy_ros.core.agent import Agent
 from pulltoy_ros.core.args import LearnerArgs
 from pulltoy_ros.core.episodes import Problem
@@ -18,6 +15,8 @@ from pulltoy_ros.nodes.messages import time_ns
 from pulltoy_ros.testing.reference import lockstep_reference
 from pulltoy_ros.tools.bringup import COMPOSED_MODULE, episode_record, GraphOptions, NODES
 from pulltoy_ros.tools.bringup import write_params_file
+from std_msgs.msg import Float64
+from std_srvs.srv import SetBool
 
 DEEP = 100_000  # reader history: the probe must not drop anything at full lockstep speed
 
@@ -30,9 +29,10 @@ def start_graph(graph, params: Path, composed: bool = False, *collectors) -> Non
         for name in NODES:
             graph.start(name, params_file=params, wait=False)
     for collector in collectors:
-        graph.spin_until(lambda: graph.node.count_publishers(collector.topic) > 0
-                         and collector.subscription.get_publisher_count() > 0, 15.0,
+        graph.spin_until(lambda: collector.subscription.get_publisher_count() > 0, 15.0,
                          f'a publisher on {collector.topic}')
+    for name in NODES:
+        graph.sync_with(name)
     assert graph.call(SetBool, 'pause', SetBool.Request(data=False)).success
 
 
@@ -49,8 +49,8 @@ def run_lockstep(graph, tmp_path: Path, options: GraphOptions, composed: bool = 
         episode_record(m)['steps'] + 1 for m in episodes.messages), 10.0, 'the last odometry')
     poses = [(m.pose.pose.position.x, m.pose.pose.position.y, m.pose.pose.orientation.z,
               time_ns(m.header.stamp)) for m in robot.messages]
-    return poses, [m.data for m in angles.messages], [episode_record(m) for m in
-                                                       episodes.messages]
+    records = [episode_record(m) for m in episodes.messages]
+    return poses, [m.data for m in angles.messages], records
 
 
 def test_lockstep_graph_equals_the_in_process_core_and_composed_run(ros_graph, tmp_path):

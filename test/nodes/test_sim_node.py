@@ -7,13 +7,12 @@ import math
 from geometry_msgs.msg import PoseStamped, Twist
 from nav_msgs.msg import Odometry
 import numpy as np
-import pytest
-from rosgraph_msgs.msg import Clock
-from std_srvs.srv import SetBool, Trigger
-
 from pulltoy_ros.core.geometry import quaternion_to_yaw
 from pulltoy_ros.core.world import WorldConfig
 from pulltoy_ros.nodes.base import LATCHED_QOS
+import pytest
+from rosgraph_msgs.msg import Clock
+from std_srvs.srv import SetBool, Trigger
 
 START = [-0.3, 0.1, 0.0, 0.4, -0.2, 0.0, 0.0]
 PERIOD = WorldConfig().control_period

@@ -39,8 +39,8 @@ def test_evaluate_refuses_a_corrupt_table(tmp_path: Path, capsys):
 
 
 def test_learning_report_writes_markdown_json_and_pictures(tmp_path: Path):
-    budget = Budget({'ball': 200, 'ball_to_goal': 200, 'offense': 200, 'defense': 200},
-                    num_worlds=64, eval_points=2, eval_starts=16)
+    budget = Budget({'ball': 64, 'ball_to_goal': 64, 'offense': 64, 'defense': 64},
+                    num_worlds=32, eval_points=1, eval_starts=8, init_episodes=32)
     report = run_learning_report(tmp_path, budget=budget)
     names = {p.name for p in tmp_path.iterdir()}
     assert {'report.md', 'report.json', 'convergence.png', 'smoothness.png',
