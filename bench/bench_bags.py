@@ -60,7 +60,7 @@ def bench_lockstep_graph(episodes: int, workdir: Path, record: bool = True) -> N
         graph.wait_for_subscribers('robot/odom', count=2 if record else 1)
         start = time.perf_counter()
         graph.start('sim_node', params_file=params, wait=False)
-        done.wait_for(episodes, timeout=600.0)
+        done.wait_for(episodes, timeout=120.0)
         wall = time.perf_counter() - start
         steps = sum(int(v.value) for m in done.messages for v in m.values if v.key == 'steps')
         if recorder is None:

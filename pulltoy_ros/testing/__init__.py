@@ -16,7 +16,10 @@ Public API (kept stable): :class:`RosGraph`, :class:`Collector`, :class:`NodePro
 :class:`DomainLease`, :func:`allocate_domain`, :func:`ros_environment`,
 :func:`ros_arguments`, :func:`node_command`, :func:`stop_processes`,
 :func:`clean_shared_memory`, :class:`HarnessTimeout`, and the fixtures ``ros_domain`` and
-``ros_graph`` in :mod:`pulltoy_ros.testing.fixtures`.
+``ros_graph`` in :mod:`pulltoy_ros.testing.fixtures`; :meth:`RosGraph.sync_with` makes
+sure a node's writers know the probe's readers before anything is published, and
+:func:`pulltoy_ros.testing.reference.lockstep_reference` replays a lockstep run in-process.
+See docs/graph.md.
 """
 
 from pulltoy_ros.testing.harness import (

@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import io
+import json
 import os
 from pathlib import Path
 import signal
@@ -221,13 +222,24 @@ def _drive(graph, options: GraphOptions, params: Path) -> GraphResult:
     return GraphResult(records, wall, discovery, sum(r['steps'] for r in records))
 
 
-def run_main_job(out: str | os.PathLike = 'out/main', episodes: int = 200) -> GraphResult:
-    """Run the README's main-job part: a short lockstep ``ball_to_goal`` learning run."""
+def run_main_job(out: str | os.PathLike = 'out/main', episodes: int = 100) -> GraphResult:
+    """
+    Run the README's main-job part: a short lockstep ``ball_to_goal`` learning run.
+
+    Three node processes in a private domain; prints progress and the result, and writes
+    ``graph_result.json`` (summary and every episode) and the Q-table into ``out``.
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    table = out / 'graph_ball_to_goal.npz'
+    table.unlink(missing_ok=True)  # a fresh, reproducible run rather than a resumed one
     options = GraphOptions(task='ball_to_goal', episodes=episodes, isolated=True,
-                           table=str(out / 'graph_ball_to_goal.npz'), workdir=str(out / 'graph'))
+                           table=str(table), workdir=str(out / 'graph'))
     result = run_graph(options)
+    summary = {'success_rate': result.success_rate, 'steps': result.steps, 'wall_s': result.wall,
+               'steps_per_s': result.steps_per_second, 'first_step_s': result.discovery}
+    (out / 'graph_result.json').write_text(
+        json.dumps({'summary': summary, 'episodes': result.episodes}, indent=1))
     print(f'node graph (lockstep, 3 processes): {result.summary()}')
     return result
 

@@ -41,3 +41,9 @@ def chase_bag(tmp_path) -> tuple[Path, list[Episode]]:
     episodes = chase_episodes(4)
     path = write_trajectory(tmp_path / 'chase.mcap', episodes, metadata={'task': 'ball'})
     return path, episodes
+
+
+@pytest.fixture
+def make_chase():
+    """Give tests that need other runs the :func:`chase_episodes` factory."""
+    return chase_episodes

@@ -114,3 +114,22 @@ def test_analyze_cli_writes_markdown_json_and_every_paper_figure(tmp_path, chase
                  'learning_02_chase.png'):
         assert (out / name).stat().st_size > 0
     assert 'Fig 1.1(b) from bags' in (out / 'report.md').read_text()
+
+
+def test_fig1_4_and_fig1_5_come_from_labelled_learning_bags(tmp_path, make_chase):
+    labelled = []
+    runs = (('fig1_4', Scenario.RANDOM), ('fig1_5_offense', Scenario.RANDOM),
+            ('fig1_5_defense', Scenario.DEFENSE))
+    for experiment, scenario in runs:
+        episodes = make_chase(3, seed=len(labelled), scenario=scenario)
+        labelled.append(write_trajectory(tmp_path / f'{experiment}.mcap', episodes,
+                                         metadata={'experiment': experiment,
+                                                   'controller': 'qlearning'}))
+    out = tmp_path / 'report'
+    assert cli(['analyze', *map(str, labelled), '--out', str(out)]) == 0
+    figures = json.loads((out / 'report.json').read_text())['figures']
+    assert set(figures) == {'fig1_4', 'fig1_4b', 'fig1_5_offense', 'fig1_5_defense'}
+    for name in ('fig1_4a.png', 'fig1_4b.png', 'fig1_5a.png', 'fig1_5b.png'):
+        assert (out / name).stat().st_size > 0
+    defense = figures['fig1_5_defense']['episodes']
+    assert all(e['defense_angle_deg'] is not None for e in defense if e['time_to_catch'])

@@ -9,10 +9,16 @@ import shutil
 import signal
 
 from diagnostic_msgs.msg import DiagnosticStatus
+from geometry_msgs.msg import Twist
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+import numpy as np
+from pulltoy_ros.bag import cdr
 from pulltoy_ros.bag.errors import BagError
 from pulltoy_ros.bag.reader import BagReader
 from pulltoy_ros.bag.recover import recover
 from pulltoy_ros.bag.topics import GRAPH_TOPICS, LATCHED_TOPICS
+from pulltoy_ros.core.world import WorldConfig
 from pulltoy_ros.nodes.recorder_node import message_class
 from pulltoy_ros.tools.bringup import GraphOptions, write_params_file
 import pytest
@@ -117,6 +123,16 @@ def test_lockstep_graph_run_is_recorded_without_loss(ros_graph, tmp_path):
         assert counts['/' + topic] == len(probe), topic
     assert counts['/robot/odom'] == counts['/ball/odom'] == counts['/clock']
     assert counts['/cmd_vel'] == steps
+    # Every recorded type (MarkerArray included) decodes with both independent readers.
+    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        decoded = Counter(c.topic for c, _, raw in reader.messages()
+                          if reader.deserialize(raw, c.msgtype) is not None)
+    assert decoded == counts
+    with open(bag, 'rb') as stream:
+        decoded = Counter(channel.topic for _, channel, _, message in make_reader(
+            stream, decoder_factories=[DecoderFactory()]).iter_decoded_messages()
+            if message is not None)
+    assert decoded == counts
 
 
 def test_replay_reproduces_the_topics_and_counts_of_a_bag(ros_graph, chase_bag):
@@ -135,3 +151,22 @@ def test_replay_reproduces_the_topics_and_counts_of_a_bag(ros_graph, chase_bag):
                          'every replayed message')
     assert player.popen.wait(15) == 0, player.log()
     assert {t: len(p) for t, p in probes.items()} == expected
+
+
+def test_replayed_angles_drive_a_live_pulltoy_node_to_the_recorded_commands(
+        ros_graph, chase_bag):
+    path, _ = chase_bag
+    with BagReader(path) as reader:
+        recorded_twists = [cdr.twist(batch) for batch in reader.batches(['/cmd_vel'])]
+    expected = {k: np.concatenate([t[k] for t in recorded_twists]) for k in ('vx', 'wz')}
+    # The chase of conftest drives the Pulltoy law at V_c = max_wheel_speed, A = 1.
+    ros_graph.start('pulltoy_node', params={'speed': WorldConfig().max_wheel_speed,
+                                            'gain': 1.0})
+    twists = ros_graph.collect('cmd_vel', Twist, qos=DEEP)
+    player = ros_graph.start('player_node', params={
+        'bag': str(path), 'rate': 20.0, 'topics': ['pulltoy/angle'], 'wait_subscribers': 1},
+        wait=False)
+    twists.wait_for(len(expected['vx']), timeout=30.0)
+    assert player.popen.wait(15) == 0, player.log()
+    np.testing.assert_allclose([t.linear.x for t in twists.messages], expected['vx'], atol=1e-9)
+    np.testing.assert_allclose([t.angular.z for t in twists.messages], expected['wz'], atol=1e-9)

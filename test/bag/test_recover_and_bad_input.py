@@ -128,3 +128,16 @@ def test_analyze_never_writes_over_an_input(tmp_path, chase_bag):
     shutil.copy(good, fake)
     assert cli(['analyze', str(fake), '--out', str(good.parent)]) == 2
     assert fake.read_bytes() == good.read_bytes()
+
+
+def test_recover_verb_prints_what_it_kept_and_refuses_non_mcap(tmp_path, capsys):
+    live = tmp_path / 'live.mcap'
+    writer = write_unfinished(live, flushed=20, pending=5)
+    killed = tmp_path / 'killed.mcap'
+    shutil.copy(live, killed)
+    writer.close()
+    assert cli(['recover', str(killed), '--out', str(tmp_path / 'fixed.mcap')]) == 0
+    assert '20 messages recovered' in capsys.readouterr().out
+    (tmp_path / 'text.mcap').write_text('not a bag')
+    assert cli(['recover', str(tmp_path / 'text.mcap')]) == 2
+    assert 'text.mcap: not an MCAP file' in capsys.readouterr().err

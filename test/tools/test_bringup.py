@@ -1,0 +1,64 @@
+"""``pulltoy graph``: a bring-up run, and a clean stop of every child on SIGTERM."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+from pulltoy_ros.tools.bringup import GraphOptions, run_graph
+
+
+def children_of(pid: int) -> list[int]:
+    """Pids whose parent is ``pid`` (from /proc)."""
+    found = []
+    for entry in Path('/proc').iterdir():
+        if entry.name.isdigit():
+            try:
+                fields = (entry / 'stat').read_text().rsplit(')', 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                found.append(int(entry.name))
+    return found
+
+
+def alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+def test_run_graph_reports_every_episode_of_a_lockstep_run(tmp_path):
+    result = run_graph(GraphOptions(task='ball', episodes=5, isolated=True, progress=False,
+                                    workdir=str(tmp_path)))
+    assert [e['episode'] for e in result.episodes] == [0, 1, 2, 3, 4]
+    assert result.steps == sum(e['steps'] for e in result.episodes) > 0
+    assert 'episodes, success' in result.summary()
+
+
+def test_sigterm_stops_every_child_of_the_bring_up(tmp_path):
+    command = [str(Path(sys.executable).parent / 'pulltoy'), 'graph', '--task', 'ball',
+               '--episodes', '100000', '--isolated', '--workdir', str(tmp_path)]
+    bringup = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                               text=True)
+    try:
+        for line in bringup.stdout:  # the progress bar: the graph is running
+            if 'ball 3 processes' in line:
+                break
+        nodes = children_of(bringup.pid)
+        assert len(nodes) == 3, nodes
+        bringup.send_signal(signal.SIGTERM)
+        assert bringup.wait(timeout=20) == 130
+        deadline = time.monotonic() + 5
+        while any(alive(pid) for pid in nodes) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert not any(alive(pid) for pid in nodes)
+    finally:
+        if bringup.poll() is None:
+            bringup.kill()
