@@ -11,8 +11,6 @@ naming the argument, so a NaN never reaches the world state.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from pulltoy_ros.core.errors import ConfigError
@@ -43,8 +41,7 @@ def pulltoy(phi_f, v_c, gain):
     phi = wrap_angle(require_finite('phi_f', phi_f))
     speed = require_finite('gain', gain) * require_finite('v_c', v_c)
     magnitude = np.abs(phi)
-    # cos(a) - sin(a) == sqrt(2) cos(a + pi/4): one transcendental instead of two.
-    taper = (speed * math.sqrt(2.0)) * np.cos(magnitude + np.pi / 4)
+    taper = speed * (np.cos(magnitude) - np.sin(magnitude))
     in_front = magnitude < np.pi / 2
     # The wheel on the target's side ("outer") and the other one, for a target on the left.
     outer = np.where(in_front, speed, -taper)

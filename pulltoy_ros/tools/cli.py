@@ -13,6 +13,7 @@ import sys
 
 # verb -> (module, one-line help)
 VERBS = {
+    'main': ('pulltoy_ros.tools.main_job', 'the main job: experiments, training, graph, bag'),
     'moving-ball': ('pulltoy_ros.tools.moving_ball', 'Fig 1.1(b): both laws chase a rolling ball'),
     'compare': ('pulltoy_ros.tools.compare', 'Fig 1.2: time to catch over angle x distance'),
     'hardware': ('pulltoy_ros.tools.hardware', 'the Fig 1.2 grid on other robots'),

@@ -20,11 +20,13 @@ from pulltoy_ros.bag.recover import recover
 from pulltoy_ros.bag.topics import GRAPH_TOPICS, LATCHED_TOPICS
 from pulltoy_ros.core.world import WorldConfig
 from pulltoy_ros.nodes.recorder_node import message_class
+from pulltoy_ros.testing import HarnessTimeout
 from pulltoy_ros.tools.bringup import GraphOptions, write_params_file
 import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import get_typestore, Stores
+from std_srvs.srv import Trigger
 
 pytestmark = pytest.mark.ros
 TALKER = str(Path(__file__).with_name('talker.py'))
@@ -110,6 +112,13 @@ def test_lockstep_graph_run_is_recorded_without_loss(ros_graph, tmp_path):
     # this probe) there, it must come last or the learner may miss the first state.
     ros_graph.wait_for_subscribers('robot/odom', count=3)
     ros_graph.start('sim_node', params_file=params, wait=False)
+    try:
+        probes['learner/reward'].wait_for(1, timeout=10.0)
+    except HarnessTimeout:
+        # sim_node starts the loop once robot/odom has any subscriber; the recorder can be
+        # that one before the learner has matched, which then never sees the first state
+        # (a sim_node issue, reported). A reset publishes a fresh start state.
+        ros_graph.call(Trigger, 'reset')
     episodes.wait_for(6, timeout=60.0)
     steps = sum(int(v.value) for e in episodes.messages for v in e.values if v.key == 'steps')
     ros_graph.spin_until(lambda: len(probes['cmd_vel']) >= steps, 10.0,

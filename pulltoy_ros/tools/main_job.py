@@ -1,0 +1,71 @@
+"""
+``pulltoy main``: the README's main job, every part of the project end to end.
+
+1. the paper's controller experiments (Fig 1.1b, Fig 1.2, hardware transfer);
+2. a short training of every task and action set, with the learning report (Fig 1.4, 1.5);
+3. a lockstep ``ball_to_goal`` learning run of the 3-process node graph, recorded to
+   ``bags/``;
+4. the analysis of that bag.
+
+Each part writes its own report under ``--out``; ``summary.md`` there links them.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+import time
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument('--out', type=Path, default=Path('out/main'),
+                        help='folder of the reports (default: %(default)s)')
+    parser.add_argument('--bags', type=Path, default=Path('bags'),
+                        help='folder of the recorded run (default: %(default)s)')
+    parser.add_argument('--episodes', type=int, default=100,
+                        help='episodes of the node-graph run (default: %(default)s)')
+    parser.add_argument('--full', action='store_true',
+                        help='full learning budget (minutes) instead of the quick one')
+
+
+def main(args: argparse.Namespace) -> int:
+    from pulltoy_ros.bag.analysis import analyze_bag
+    from pulltoy_ros.bag.report import write_report
+    from pulltoy_ros.tools.bringup import GraphOptions, run_graph
+    from pulltoy_ros.tools.experiments import run_controller_experiments
+    from pulltoy_ros.tools.learn_report import run_learning_report
+
+    out = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    args.bags.mkdir(parents=True, exist_ok=True)
+    began = time.perf_counter()
+
+    print('[1/4] controller experiments (Fig 1.1b, Fig 1.2, hardware transfer)')
+    controllers = run_controller_experiments(out / 'controllers')
+    compare = controllers['compare']
+
+    print('[2/4] learning experiments (quick budget unless --full)')
+    learning = run_learning_report(out / 'learning', quick=not args.full)
+
+    print(f'[3/4] node graph: lockstep ball_to_goal, {args.episodes} episodes, recorded')
+    bag = args.bags / f'main_{time.strftime("%Y%m%d_%H%M%S")}.mcap'
+    graph = run_graph(GraphOptions(task='ball_to_goal', episodes=args.episodes, isolated=True,
+                                   record=True, bag=str(bag), workdir=str(out / 'graph')))
+    print(f'      {graph.summary()}')
+
+    print(f'[4/4] analysis of {bag}')
+    write_report([analyze_bag(bag)], [], out / 'analysis', [bag])
+
+    lines = [
+        '# pulltoy main', '',
+        f'Finished in {time.perf_counter() - began:.0f} s.', '',
+        f'- [controllers/report.md](controllers/report.md): Pulltoy faster than the '
+        f'Thruster (default gain) in {100 * compare["pulltoy_faster_fraction"]:.0f} % of '
+        'the Fig 1.2 cells.',
+        f'- [learning/report.md](learning/report.md): '
+        f'{learning["wall_seconds"]:.0f} s of training runs.',
+        f'- node graph: {graph.summary()}; bag `{bag}`.',
+        '- [analysis/report.md](analysis/report.md): the report read back from that bag.', '']
+    (out / 'summary.md').write_text('\n'.join(lines))
+    print(f'summary: {out / "summary.md"}')
+    return 0
