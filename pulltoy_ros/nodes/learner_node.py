@@ -24,6 +24,8 @@ from pathlib import Path
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
+from pulltoy_ros.bag.cdr import odometry_stamp
+from pulltoy_ros.bag.errors import BagError
 from pulltoy_ros.core.agent import Agent, Mode
 from pulltoy_ros.core.args import LearnerArgs
 from pulltoy_ros.core.errors import ConfigError
@@ -31,7 +33,7 @@ from pulltoy_ros.nodes.base import (
     any_value, HeldPublisher, LATCHED_QOS, main_of, non_negative, non_negative_finite, one_of,
     Param, ParameterNode, STREAM_QOS, WARN_PERIOD, world_config, world_config_reason,
     world_parameters)
-from pulltoy_ros.nodes.messages import odometry_to_state, time_ns
+from pulltoy_ros.nodes.messages import cdr_to_state
 from rclpy.callback_groups import ReentrantCallbackGroup
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
@@ -87,8 +89,10 @@ class LearnerNode(ParameterNode):
         super().__init__('learner_node', **kwargs)
         self.world = world_config(self.values)
         self.agent = self._make_agent()
-        self.robot: Odometry | None = None
-        self.ball: Odometry | None = None
+        # Serialized Odometry (raw subscriptions: decoding two rclpy messages per step
+        # cost more than the agent's step); bag.cdr reads the few fields used.
+        self.robot: bytes | None = None
+        self.ball: bytes | None = None
         self.goal_known = False
         self.last_stamp = -1
         self.min_stamp = 0
@@ -99,8 +103,9 @@ class LearnerNode(ParameterNode):
         self.reward_pub = self.create_publisher(Float64, 'learner/reward', STREAM_QOS)
         self.episode_pub = self.create_publisher(DiagnosticStatus, 'learner/episode', STREAM_QOS)
         self.robot_sub = self.create_subscription(Odometry, 'robot/odom', self.on_robot,
-                                                  STREAM_QOS)
-        self.ball_sub = self.create_subscription(Odometry, 'ball/odom', self.on_ball, STREAM_QOS)
+                                                  STREAM_QOS, raw=True)
+        self.ball_sub = self.create_subscription(Odometry, 'ball/odom', self.on_ball, STREAM_QOS,
+                                                 raw=True)
         self.goal_sub = self.create_subscription(PoseStamped, 'goal/pose', self.on_goal,
                                                  LATCHED_QOS)
         self.own_goal_sub = self.create_subscription(PoseStamped, 'own_goal/pose',
@@ -137,12 +142,12 @@ class LearnerNode(ParameterNode):
                 f'{topic} at ({msg.pose.position.x}, {msg.pose.position.y}) but my world '
                 f'parameters put it at {expected}: give both nodes the same field constants')
 
-    def on_robot(self, msg: Odometry) -> None:
-        self.robot = msg
+    def on_robot(self, data: bytes) -> None:
+        self.robot = data
         self.try_step()
 
-    def on_ball(self, msg: Odometry) -> None:
-        self.ball = msg
+    def on_ball(self, data: bytes) -> None:
+        self.ball = data
         self.try_step()
 
     # -- stepping ---------------------------------------------------------------------
@@ -151,13 +156,19 @@ class LearnerNode(ParameterNode):
         """Act on the odometry pair if it is complete, new, and of the running episode."""
         if self.robot is None or self.ball is None or not self.goal_known:
             return
-        stamp = time_ns(self.robot.header.stamp)
-        if (self.awaiting_reset or stamp != time_ns(self.ball.header.stamp)
+        try:
+            stamp = odometry_stamp(self.robot)
+            paired = stamp == odometry_stamp(self.ball)
+        except BagError as error:
+            self.get_logger().warning(f'odometry ignored: {error}',
+                                      throttle_duration_sec=WARN_PERIOD)
+            return
+        if (self.awaiting_reset or not paired
                 or stamp <= self.last_stamp or stamp < self.min_stamp or self.finished):
             return
         self.last_stamp = stamp
         try:
-            state = odometry_to_state(self.robot, self.ball, self.world)
+            state = cdr_to_state(self.robot, self.ball, self.world)
         except ValueError as error:
             self.get_logger().warning(f'holding the last angle: {error}',
                                       throttle_duration_sec=WARN_PERIOD)

@@ -3,7 +3,9 @@ Conversions between the core's state vector and the graph's standard messages.
 
 One place for them: the sim node publishes with these, the learner node and the bag
 analysis read back with these, and in-process references replay the same round trip.
-Times are int nanoseconds of sim (or wall) time.
+Times are int nanoseconds of sim (or wall) time. The ``*_cdr`` forms give and take the
+serialized bytes (:mod:`pulltoy_ros.bag.cdr`) of the very same field values, for raw
+publishers and subscriptions.
 """
 
 from __future__ import annotations
@@ -13,6 +15,8 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 import numpy as np
 
+from pulltoy_ros.bag import cdr
+from pulltoy_ros.bag.errors import BagError
 from pulltoy_ros.core.control import twist_to_wheels, wheels_to_twist
 from pulltoy_ros.core.geometry import quaternion_to_yaw, yaw_to_quaternion
 from pulltoy_ros.core.world import (
@@ -34,16 +38,35 @@ def time_ns(stamp: Time) -> int:
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
-def _odometry(stamp_ns: int, child: str, x: float, y: float, yaw: float,
-              msg: Odometry | None = None) -> Odometry:
-    msg = Odometry() if msg is None else msg
+# The nine Odometry fields of bag.cdr.ODOMETRY_FIELDS: x, y, qx, qy, qz, qw, vx, vy, wz.
+OdometryFields = tuple[float, float, float, float, float, float, float, float, float]
+BALL_ORIENTATION = yaw_to_quaternion(0.0)  # the ball's frame has the field's orientation
+
+
+def odometry_fields(state: np.ndarray, config: WorldConfig
+                    ) -> tuple[OdometryFields, OdometryFields]:
+    """
+    Return the robot's and the ball's Odometry fields for one world's state (shape (9,)).
+
+    The robot's twist is in its body frame (``vx`` forward, ``wz`` CCW); the ball's frame
+    has the field's orientation, so its twist is the field velocity.
+    """
+    linear, angular = wheels_to_twist(state[V_RIGHT], state[V_LEFT], config.wheel_separation)
+    robot = (float(state[ROBOT_X]), float(state[ROBOT_Y]),
+             *yaw_to_quaternion(state[ROBOT_YAW]), float(linear), 0.0, float(angular))
+    ball = (float(state[BALL_X]), float(state[BALL_Y]), *BALL_ORIENTATION,
+            float(state[BALL_VX]), float(state[BALL_VY]), 0.0)
+    return robot, ball
+
+
+def _fill(msg: Odometry, stamp_ns: int, child: str, fields: OdometryFields) -> Odometry:
     msg.header.stamp = time_msg(stamp_ns)
     msg.header.frame_id = FIELD_FRAME
     msg.child_frame_id = child
-    msg.pose.pose.position.x = float(x)
-    msg.pose.pose.position.y = float(y)
-    q = msg.pose.pose.orientation
-    q.x, q.y, q.z, q.w = yaw_to_quaternion(yaw)
+    pose, twist = msg.pose.pose, msg.twist.twist
+    q = pose.orientation
+    (pose.position.x, pose.position.y, q.x, q.y, q.z, q.w,
+     twist.linear.x, twist.linear.y, twist.angular.z) = fields
     return msg
 
 
@@ -52,39 +75,62 @@ def state_to_odometry(state: np.ndarray, config: WorldConfig, stamp_ns: int,
     """
     Return ``(robot_odom, ball_odom)`` for one world's state vector (shape (9,)).
 
-    The robot's twist is in its body frame (``linear.x`` forward, ``angular.z`` CCW); the
-    ball's frame has the field's orientation, so its twist is the field velocity. ``out``
-    (two messages to overwrite) spares a publisher building two new messages every step.
+    See :func:`odometry_fields`. ``out`` (two messages to overwrite) spares a publisher
+    building two new messages every step.
     """
-    robot_out, ball_out = out if out is not None else (None, None)
-    robot = _odometry(stamp_ns, ROBOT_FRAME, state[ROBOT_X], state[ROBOT_Y], state[ROBOT_YAW],
-                      robot_out)
-    linear, angular = wheels_to_twist(state[V_RIGHT], state[V_LEFT], config.wheel_separation)
-    robot.twist.twist.linear.x = float(linear)
-    robot.twist.twist.angular.z = float(angular)
-    ball = _odometry(stamp_ns, BALL_FRAME, state[BALL_X], state[BALL_Y], 0.0, ball_out)
-    ball.twist.twist.linear.x = float(state[BALL_VX])
-    ball.twist.twist.linear.y = float(state[BALL_VY])
-    return robot, ball
+    robot_out, ball_out = out if out is not None else (Odometry(), Odometry())
+    robot, ball = odometry_fields(state, config)
+    return (_fill(robot_out, stamp_ns, ROBOT_FRAME, robot),
+            _fill(ball_out, stamp_ns, BALL_FRAME, ball))
+
+
+ROBOT_ENCODER = cdr.OdometryEncoder(FIELD_FRAME, ROBOT_FRAME)
+BALL_ENCODER = cdr.OdometryEncoder(FIELD_FRAME, BALL_FRAME)
+
+
+def state_to_cdr(state: np.ndarray, config: WorldConfig, stamp_ns: int) -> tuple[bytes, bytes]:
+    """Return :func:`state_to_odometry` already serialized (CDR), for ``publish(bytes)``."""
+    robot, ball = odometry_fields(state, config)
+    return ROBOT_ENCODER.encode(stamp_ns, *robot), BALL_ENCODER.encode(stamp_ns, *ball)
+
+
+def state_from_fields(robot: OdometryFields, ball: OdometryFields,
+                      config: WorldConfig) -> np.ndarray:
+    """Return the (9,) state vector of two Odometry field tuples; raise on NaN/inf."""
+    x, y, qx, qy, qz, qw, linear, _, angular = robot
+    state = np.empty(STATE_SIZE)
+    state[ROBOT_X] = x
+    state[ROBOT_Y] = y
+    state[ROBOT_YAW] = quaternion_to_yaw(qx, qy, qz, qw)
+    state[V_RIGHT], state[V_LEFT] = twist_to_wheels(linear, angular, config.wheel_separation)
+    state[BALL_X] = ball[0]
+    state[BALL_Y] = ball[1]
+    state[BALL_VX] = ball[6]
+    state[BALL_VY] = ball[7]
+    if not np.isfinite(state).all():
+        raise ValueError(f'odometry holds non-finite values: {state.tolist()}')
+    return state
+
+
+def _fields_of(msg: Odometry) -> OdometryFields:
+    pose, twist = msg.pose.pose, msg.twist.twist
+    q = pose.orientation
+    return (pose.position.x, pose.position.y, q.x, q.y, q.z, q.w,
+            twist.linear.x, twist.linear.y, twist.angular.z)
 
 
 def odometry_to_state(robot: Odometry, ball: Odometry, config: WorldConfig) -> np.ndarray:
     """Inverse of :func:`state_to_odometry`: the (9,) state vector; raises on NaN/inf."""
-    state = np.empty(STATE_SIZE)
-    pose = robot.pose.pose
-    q = pose.orientation
-    state[ROBOT_X] = pose.position.x
-    state[ROBOT_Y] = pose.position.y
-    state[ROBOT_YAW] = quaternion_to_yaw(q.x, q.y, q.z, q.w)
-    state[V_RIGHT], state[V_LEFT] = twist_to_wheels(
-        robot.twist.twist.linear.x, robot.twist.twist.angular.z, config.wheel_separation)
-    state[BALL_X] = ball.pose.pose.position.x
-    state[BALL_Y] = ball.pose.pose.position.y
-    state[BALL_VX] = ball.twist.twist.linear.x
-    state[BALL_VY] = ball.twist.twist.linear.y
-    if not np.isfinite(state).all():
-        raise ValueError(f'odometry holds non-finite values: {state.tolist()}')
-    return state
+    return state_from_fields(_fields_of(robot), _fields_of(ball), config)
+
+
+def cdr_to_state(robot: bytes, ball: bytes, config: WorldConfig) -> np.ndarray:
+    """:func:`odometry_to_state` of two serialized Odometry; ValueError on bad data."""
+    try:
+        fields = cdr.decode_odometry(robot), cdr.decode_odometry(ball)
+    except BagError as error:
+        raise ValueError(str(error)) from None
+    return state_from_fields(*fields, config)
 
 
 def goal_pose(goal: tuple[float, float], stamp_ns: int) -> PoseStamped:

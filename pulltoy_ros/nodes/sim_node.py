@@ -29,7 +29,7 @@ from pulltoy_ros.nodes.base import (
     steady_clock, STREAM_QOS, WARN_PERIOD, world_config, world_config_reason,
     world_parameters)
 from pulltoy_ros.nodes.markers import field_markers, update_markers
-from pulltoy_ros.nodes.messages import goal_pose, state_to_odometry
+from pulltoy_ros.nodes.messages import goal_pose, state_to_cdr, time_msg
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool, Trigger
 from visualization_msgs.msg import MarkerArray
@@ -69,7 +69,6 @@ class SimNode(ParameterNode):
         self.pending_command: tuple[float, float] | None = None
         self.next_marker_ns = 0
         self.peers_matched = False
-        self.odom_msgs = (Odometry(), Odometry())
         self._start_episode()
         self.robot_pub = self.create_publisher(Odometry, 'robot/odom', STREAM_QOS)
         self.ball_pub = self.create_publisher(Odometry, 'ball/odom', STREAM_QOS)
@@ -90,10 +89,6 @@ class SimNode(ParameterNode):
 
     # -- stepping ---------------------------------------------------------------------
 
-    def _odom(self):
-        return state_to_odometry(self.world.state[:, 0], self.world.config, self.sim_ns,
-                                 self.odom_msgs)
-
     def _start_episode(self) -> None:
         scenario = Scenario.parse(self.values['scenario'])
         placement = Placement(*self.values['placement']) if scenario is Scenario.GIVEN else None
@@ -105,17 +100,18 @@ class SimNode(ParameterNode):
         self.publish_state()
 
     def publish_state(self) -> None:
-        robot, ball = self._odom()
+        # Serialized by hand (bag.cdr): rclpy message objects cost more than the step.
+        robot, ball = state_to_cdr(self.world.state[:, 0], self.world.config, self.sim_ns)
         self.robot_pub.publish(robot)
         self.ball_pub.publish(ball)
         # Unheard topics are skipped: rclpy would serialize them for nobody.
         if self.values['publish_clock'] and self.clock_pub.get_subscription_count():
-            self.clock_pub.publish(Clock(clock=robot.header.stamp))
+            self.clock_pub.publish(Clock(clock=time_msg(self.sim_ns)))
         if (self.marker_period_ns and self.sim_ns >= self.next_marker_ns
                 and self.marker_pub.get_subscription_count()):
             self.next_marker_ns = self.sim_ns + self.marker_period_ns
             self.marker_pub.publish(update_markers(self.markers, self.world.state[:, 0],
-                                                   robot.header.stamp))
+                                                   time_msg(self.sim_ns)))
 
     def publish_goals(self) -> None:
         self.goal_pub.publish(goal_pose(self.world.config.opponent_goal, self.sim_ns))

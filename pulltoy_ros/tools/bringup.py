@@ -32,7 +32,6 @@ from pulltoy_ros.tools.progress import Progress
 
 NODES = ('sim_node', 'pulltoy_node', 'learner_node')
 COMPOSED_MODULE = 'pulltoy_ros.nodes.composed'
-RECORDER_MODULE = Path(__file__).parents[1] / 'nodes' / 'recorder_node.py'
 
 
 @dataclasses.dataclass
@@ -49,7 +48,7 @@ class GraphOptions:
     params_file: str = ''            # default: the package's config/pulltoy.yaml
     overrides: dict[str, dict[str, Any]] = dataclasses.field(default_factory=dict)
     isolated: bool = False           # lease a private ROS_DOMAIN_ID (tests, main job)
-    record: bool = False             # hook: start recorder_node when it exists
+    record: bool = True              # record the run with recorder_node (issue 5)
     bag: str = ''                    # recorder output path
     timeout: float = 600.0           # s for the whole run
     workdir: str = ''                # generated params and logs (default: a temp dir)
@@ -137,6 +136,12 @@ def episode_record(status) -> dict[str, Any]:
     return record
 
 
+def subscriber_names(node, topic: str) -> set[str]:
+    """Names of the nodes the graph shows subscribing to ``topic`` (relative to the probe)."""
+    name = node.resolve_topic_name(topic)
+    return {info.node_name for info in node.get_subscriptions_info_by_topic(name)}
+
+
 def _terminate_on_sigterm(signum, frame) -> None:
     raise KeyboardInterrupt
 
@@ -184,8 +189,7 @@ def _drive(graph, options: GraphOptions, params: Path) -> GraphResult:
             first_step.append(time.monotonic())
 
     reward_sub = graph.node.create_subscription(Float64, 'learner/reward', on_reward, 10)
-    if options.record and RECORDER_MODULE.exists():
-        # Hook for the recorder (issue 5): it must be matched before the sim is resumed.
+    if options.record:
         bag = options.bag or str(Path('bags') / time.strftime('graph_%Y%m%d_%H%M%S'))
         graph.start('recorder_node', params={'output': bag}, params_file=params)
     if options.composed:
@@ -201,6 +205,10 @@ def _drive(graph, options: GraphOptions, params: Path) -> GraphResult:
                      and reward_sub.get_publisher_count() > 0, 30.0,
                      "the learner's learner/episode and learner/reward")
     graph.sync_with('learner_node')
+    if options.record:
+        # Resume only once the recorder subscribes to the state, or the first one is lost.
+        graph.spin_until(lambda: 'recorder_node' in subscriber_names(graph.node, 'robot/odom'),
+                         30.0, "the recorder's robot/odom subscription")
     graph.call(SetBool, 'pause', SetBool.Request(data=False), timeout=30.0)
     graph.spin_until(lambda: bool(first_step), 30.0, 'the first step of the graph')
     graph.node.destroy_subscription(reward_sub)  # the probe should not slow the loop
@@ -260,8 +268,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--params-file', default='', help='default: config/pulltoy.yaml')
     parser.add_argument('--isolated', action='store_true',
                         help='private ROS_DOMAIN_ID, localhost only (as the tests)')
-    parser.add_argument('--record', action=argparse.BooleanOptionalAction, default=False,
-                        help='also start recorder_node (when installed)')
+    parser.add_argument('--record', action=argparse.BooleanOptionalAction,
+                        default=defaults.record,
+                        help='record the run to an MCAP bag with recorder_node (default: on)')
     parser.add_argument('--bag', default='', help='recorder output path')
     parser.add_argument('--timeout', type=float, default=defaults.timeout)
     parser.add_argument('--workdir', default='', help='keep generated params and logs here')

@@ -100,38 +100,41 @@ def test_sigkill_then_recover_keeps_every_message_up_to_the_last_flush(ros_graph
 def test_lockstep_graph_run_is_recorded_without_loss(ros_graph, tmp_path):
     bag = tmp_path / 'graph.mcap'
     recorder = ros_graph.start('recorder_node', params={'output': str(bag)})
-    probes = {topic: ros_graph.collect(topic, message_class(GRAPH_TOPICS[topic]), qos=DEEP,
-                                       publishers=0, raw=True)
-              for topic in ('learner/reward', 'pulltoy/angle', 'cmd_vel', 'robot/odom')}
     episodes = ros_graph.collect('learner/episode', DiagnosticStatus, qos=DEEP, publishers=0)
     params = write_params_file(GraphOptions(task='ball', episodes=6, mode='pulltoy', seed=3),
                                tmp_path / 'params.yaml')
     for node in ('pulltoy_node', 'learner_node'):
         ros_graph.start(node, params_file=params)
-    # The sim starts stepping once robot/odom has any subscriber: with the recorder (and
-    # this probe) there, it must come last or the learner may miss the first state.
-    ros_graph.wait_for_subscribers('robot/odom', count=3)
+    # Probes of what the learner and pulltoy_node publish, matched before the first step.
+    probes = {topic: ros_graph.collect(topic, message_class(GRAPH_TOPICS[topic]), qos=DEEP,
+                                       raw=True)
+              for topic in ('learner/reward', 'pulltoy/angle', 'cmd_vel')}
+    # The sim starts stepping once robot/odom has any subscriber: it comes last.
+    ros_graph.wait_for_subscribers('robot/odom', count=2)
     ros_graph.start('sim_node', params_file=params, wait=False)
+    kicked = False
     try:
         probes['learner/reward'].wait_for(1, timeout=10.0)
     except HarnessTimeout:
-        # sim_node starts the loop once robot/odom has any subscriber; the recorder can be
-        # that one before the learner has matched, which then never sees the first state
-        # (a sim_node issue, reported). A reset publishes a fresh start state.
+        # The recorder can be that first subscriber before the learner has matched, which
+        # then never sees the first state (a sim_node issue, reported); a reset publishes
+        # a fresh start state.
         ros_graph.call(Trigger, 'reset')
+        kicked = True
     episodes.wait_for(6, timeout=60.0)
     steps = sum(int(v.value) for e in episodes.messages for v in e.values if v.key == 'steps')
     ros_graph.spin_until(lambda: len(probes['cmd_vel']) >= steps, 10.0,
-                         f'the last command ({steps} steps, probes '
-                         f'{ {t: len(p) for t, p in probes.items()} })')
+                         f'the last command ({steps} steps)')
     recorder.interrupt(signal.SIGINT)
     assert recorder.popen.wait(15) == 0, recorder.log()
     counts = recorded(bag)
     assert counts['/learner/episode'] == 6
     for topic, probe in probes.items():
         assert counts['/' + topic] == len(probe), topic
-    assert counts['/robot/odom'] == counts['/ball/odom'] == counts['/clock']
     assert counts['/cmd_vel'] == steps
+    # One state per step and one per episode start (and the unanswered one of a kick).
+    assert counts['/robot/odom'] == counts['/ball/odom'] == counts['/clock'] == \
+        steps + 6 + kicked
     # Every recorded type (MarkerArray included) decodes with both independent readers.
     with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
         decoded = Counter(c.topic for c, _, raw in reader.messages()
