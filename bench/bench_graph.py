@@ -94,7 +94,7 @@ def bench_graph(episodes: int, composed: bool, seed: int = 0):
     from pulltoy_ros.tools.bringup import GraphOptions, run_graph
 
     options = GraphOptions(task='ball', episodes=episodes, seed=seed, composed=composed,
-                           isolated=True, progress=False)
+                           isolated=True, progress=False, record=False)
     return run_graph(options)
 
 

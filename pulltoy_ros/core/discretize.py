@@ -91,35 +91,39 @@ class StateSpace:
     def size(self) -> int:
         return int(np.prod(self.shape))
 
-    def observe(self, state: np.ndarray) -> Observation:
-        """Features and state index of every column of the (9, N) state."""
-        half = self.world.robot_half_size
+    def observe(self, state: np.ndarray, heading: np.ndarray | None = None) -> Observation:
+        """
+        Return the features and state index of every column of the (9, N) state.
+
+        ``heading`` is the (2, N) cos and sin of the yaws if known (:meth:`World.heading`).
+        """
+        if heading is None:
+            heading = np.empty((2,) + state.shape[1:])
+            np.cos(state[ROBOT_YAW], out=heading[0])
+            np.sin(state[ROBOT_YAW], out=heading[1])
+        cos_yaw, sin_yaw = heading
+        front_x, front_y = state[ROBOT_X:ROBOT_Y + 1] + self.world.robot_half_size * heading
+        # Rows: ball, opponent goal; both targets go through one set of numpy calls.
         goal_x, goal_y = self.world.opponent_goal
-        cos_yaw = np.cos(state[ROBOT_YAW])
-        sin_yaw = np.sin(state[ROBOT_YAW])
-        front_x = state[ROBOT_X] + half * cos_yaw
-        front_y = state[ROBOT_Y] + half * sin_yaw
-        ball_dx = state[BALL_X] - front_x
-        ball_dy = state[BALL_Y] - front_y
-        goal_dx = goal_x - front_x
-        goal_dy = goal_y - front_y
+        dx = np.empty(heading.shape)
+        dy = np.empty(heading.shape)
+        np.subtract(state[BALL_X], front_x, out=dx[0])
+        np.subtract(goal_x, front_x, out=dx[1])
+        np.subtract(state[BALL_Y], front_y, out=dy[0])
+        np.subtract(goal_y, front_y, out=dy[1])
         # Rotating into the robot frame gives angles in (-pi, pi] with no wrap needed.
-        ball_angle = np.arctan2(cos_yaw * ball_dy - sin_yaw * ball_dx,
-                                cos_yaw * ball_dx + sin_yaw * ball_dy)
-        goal_angle = np.arctan2(cos_yaw * goal_dy - sin_yaw * goal_dx,
-                                cos_yaw * goal_dx + sin_yaw * goal_dy)
-        ball_distance = np.sqrt(ball_dx * ball_dx + ball_dy * ball_dy)
-        goal_distance = np.sqrt(goal_dx * goal_dx + goal_dy * goal_dy)
-        index = angle_bins(ball_angle)
-        index *= len(self.ball_edges) + 1
-        index += distance_bins(ball_distance, self.ball_edges)
+        angle = np.arctan2(cos_yaw * dy - sin_yaw * dx, cos_yaw * dx + sin_yaw * dy)
+        distance = np.sqrt(dx * dx + dy * dy)
+        bins = angle_bins(angle)
+        index = bins[0] * (len(self.ball_edges) + 1)
+        index += distance_bins(distance[0], self.ball_edges)
         index *= ANGLE_BINS
-        index += angle_bins(goal_angle)
+        index += bins[1]
         index *= len(self.goal_edges) + 1
-        index += distance_bins(goal_distance, self.goal_edges)
+        index += distance_bins(distance[1], self.goal_edges)
         index *= VELOCITY_CLASSES
-        index += self.velocity_classes(state[BALL_VX], state[BALL_VY], ball_dx, ball_dy)
-        return Observation(index, ball_angle, ball_distance, goal_angle, goal_distance)
+        index += self.velocity_classes(state[BALL_VX], state[BALL_VY], dx[0], dy[0])
+        return Observation(index, angle[0], distance[0], angle[1], distance[1])
 
     def velocity_classes(self, vx, vy, line_x, line_y) -> np.ndarray:
         """Class 0..4 of the ball velocity (vx, vy) against the robot->ball line."""

@@ -58,8 +58,8 @@ class Problem:
         """Control periods before truncation."""
         return max(1, round(self.task.time_limit / self.world.control_period))
 
-    def observe(self, state: np.ndarray) -> Observation:
-        return self.space.observe(state)
+    def observe(self, state: np.ndarray, heading: np.ndarray | None = None) -> Observation:
+        return self.space.observe(state, heading)
 
     def wheels(self, phi_f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Wheel speeds (v_right, v_left) of the Pulltoy law towards angle ``phi_f``."""
@@ -139,7 +139,7 @@ class Batch:
     def step(self, v_right: np.ndarray, v_left: np.ndarray) -> Transition:
         """Drive every world for one period; ``obs`` becomes the next state."""
         self.world.step(v_right, v_left)
-        self.obs = self.problem.observe(self.world.state)
+        self.obs = self.problem.observe(self.world.state, self.world.heading())
         return self.tracker.advance(self.obs, self.world.state)
 
     def restart(self, transition: Transition) -> Episodes:
@@ -148,7 +148,7 @@ class Batch:
         finished = self.tracker.finished(index, transition.success)
         self.world.reset(self.rng, self.problem.scenario, mask=transition.done)
         self.tracker.start(index)
-        fresh = self.problem.observe(self.world.state[:, index])
+        fresh = self.problem.observe(self.world.state[:, index], self.world.heading()[:, index])
         for column, value in zip(self.obs, fresh):
             column[index] = value
         return finished
@@ -184,7 +184,7 @@ def play(problem: Problem, policy: Policy, n: int, rng: np.random.Generator,
     while active.any():
         _, phi_f = policy(obs)
         world.step(*problem.wheels(phi_f))
-        next_obs = problem.observe(world.state)
+        next_obs = problem.observe(world.state, world.heading())
         transition = tracker.advance(next_obs, world.state)
         indices.append(obs.index)
         rewards.append(np.where(active, transition.reward, 0.0))

@@ -160,6 +160,8 @@ class Placement(NamedTuple):
 
 
 MIN_START_GAP = 0.10  # m between robot and ball centres at a random start
+ROTATION_SIGNS = np.array([[-1.0], [1.0]])  # rotating (cos, sin) rows: minus, then plus
+NO_WORLDS = np.empty(0, dtype=np.intp)
 
 
 class World:
@@ -172,6 +174,10 @@ class World:
         self.n = n
         self.state = np.zeros((STATE_SIZE, n))
         self.scored = np.zeros(n, dtype=np.int8)
+        self._limits_of: WorldConfig | None = None
+        self._limits_cache: tuple[np.ndarray, np.ndarray] = ()
+        self._heading = np.empty((2, n))
+        self._heading_yaw: np.ndarray | None = None  # the yaws _heading belongs to
 
     # -- starts -----------------------------------------------------------------------
 
@@ -189,6 +195,10 @@ class World:
             start = self._sample(rng, scenario, index.size)
         self.state[:, index] = start
         self.scored[index] = 0
+        if self._heading_yaw is not None:  # keep the cache valid for the other worlds
+            self._heading_yaw[index] = start[ROBOT_YAW]
+            self._heading[0, index] = np.cos(start[ROBOT_YAW])
+            self._heading[1, index] = np.sin(start[ROBOT_YAW])
 
     def _given(self, placement: Placement, count: int) -> np.ndarray:
         values = require_finite('placement', np.asarray(placement, dtype=float))
@@ -262,51 +272,78 @@ class World:
         linear = (s[V_RIGHT] + s[V_LEFT]) * 0.5
         angular = (s[V_RIGHT] - s[V_LEFT]) * (1.0 / c.wheel_separation)
         h = c.control_period / c.substeps
-        # The heading turns by the same angle every substep, so cos/sin of the heading are
-        # carried by rotation instead of being recomputed (they dominate the step's cost).
+        # The heading turns by the same angle every substep, so its (cos, sin) is carried
+        # by rotation instead of being recomputed (they dominate the step's cost). x and y
+        # rows are updated together ((2, N) views): half the numpy calls, same arithmetic.
         half_turn = angular * (0.5 * h)
-        cos_half, sin_half = np.cos(half_turn), np.sin(half_turn)
-        cos_yaw, sin_yaw = np.cos(s[ROBOT_YAW]), np.sin(s[ROBOT_YAW])
+        turn_cos = np.cos(half_turn)
+        turn_sin = np.sin(half_turn) * ROTATION_SIGNS  # (-sin, +sin): a - b == a + (-b)
+        heading = self.heading()
         advance = linear * h
+        position = s[ROBOT_X:ROBOT_Y + 1]
         for _ in range(int(c.substeps)):
-            cos_mid = cos_yaw * cos_half - sin_yaw * sin_half
-            sin_mid = sin_yaw * cos_half + cos_yaw * sin_half
-            s[ROBOT_X] += advance * cos_mid
-            s[ROBOT_Y] += advance * sin_mid
-            cos_yaw = cos_mid * cos_half - sin_mid * sin_half
-            sin_yaw = sin_mid * cos_half + cos_mid * sin_half
-            self._hold_robot(cos_yaw, sin_yaw)
+            mid = heading * turn_cos + heading[::-1] * turn_sin
+            position += advance * mid
+            heading = mid * turn_cos + mid[::-1] * turn_sin
+            self._hold_robot(heading)
             self._move_ball(h)
-            self._push_ball(linear, angular, cos_yaw, sin_yaw)
+            self._push_ball(linear, angular, heading)
             bounced = self._bounce_ball()
             # A ball the robot pressed into a wall came back into the robot: the wall wins,
             # so the robot gives way instead (it cannot drive through the ball).
-            if bounced.size and self._push_ball(linear, angular, cos_yaw, sin_yaw, bounced):
-                self._hold_robot(cos_yaw, sin_yaw)
+            if bounced.size and self._push_ball(linear, angular, heading, bounced):
+                self._hold_robot(heading)
         s[ROBOT_YAW] = wrap_angle(s[ROBOT_YAW] + angular * c.control_period)
 
-    def _hold_robot(self, cos_yaw, sin_yaw):
-        """Keep the square inside the walls: its half-extent along x and y at this heading."""
+    def heading(self) -> np.ndarray:
+        """
+        Return the (2, N) cos and sin of every robot's yaw (read-only).
+
+        Computed once per state: the observation after a step and the next step share it
+        (cos/sin of 4096 yaws cost more than a tenth of the step). The cache is checked
+        against the yaw row, so writing ``state`` directly is safe.
+        """
+        yaw = self.state[ROBOT_YAW]
+        if (self._heading_yaw is None or self._heading_yaw.shape != yaw.shape
+                or not (self._heading_yaw == yaw).all()):
+            if self._heading.shape[1:] != yaw.shape:
+                self._heading = np.empty((2,) + yaw.shape)
+            np.cos(yaw, out=self._heading[0])
+            np.sin(yaw, out=self._heading[1])
+            self._heading_yaw = yaw.copy()
+        return self._heading
+
+    def _limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """(2, 1) field half-sizes (x, y), and the same less the ball radius, per config."""
         c = self.config
-        s = self.state
-        extent = c.robot_half_size * (np.abs(cos_yaw) + np.abs(sin_yaw))
-        for axis, half in ((ROBOT_X, c.half_length), (ROBOT_Y, c.half_width)):
-            limit = half - extent
-            np.minimum(s[axis], limit, out=s[axis])
-            np.maximum(s[axis], -limit, out=s[axis])
+        if self._limits_of is not c:
+            half = np.array([[c.half_length], [c.half_width]])
+            self._limits_cache = half, half - c.ball_radius
+            self._limits_of = c
+        return self._limits_cache
+
+    def _hold_robot(self, heading):
+        """Keep the square inside the walls: its half-extent along x and y at this heading."""
+        extent = np.abs(heading)
+        extent = self.config.robot_half_size * (extent[0] + extent[1])
+        limit = self._limits()[0] - extent
+        position = self.state[ROBOT_X:ROBOT_Y + 1]
+        np.minimum(position, limit, out=position)
+        np.maximum(position, -limit, out=position)
 
     def _move_ball(self, h):
-        c = self.config
         s = self.state
-        s[BALL_X] += s[BALL_VX] * h
-        s[BALL_Y] += s[BALL_VY] * h
+        velocity = s[BALL_VX:BALL_VY + 1]
+        if not velocity.any():
+            return  # every ball still (the usual case of N = 1): nothing moves
+        s[BALL_X:BALL_Y + 1] += velocity * h
         speed = np.sqrt(s[BALL_VX] * s[BALL_VX] + s[BALL_VY] * s[BALL_VY])
         # Rolling friction shortens the velocity by decel*h and never reverses it.
-        ratio = np.maximum(1.0 - (c.ball_deceleration * h) / np.maximum(speed, 1e-12), 0.0)
-        s[BALL_VX] *= ratio
-        s[BALL_VY] *= ratio
+        ratio = np.maximum(
+            1.0 - (self.config.ball_deceleration * h) / np.maximum(speed, 1e-12), 0.0)
+        velocity *= ratio
 
-    def _push_ball(self, linear, angular, cos_yaw, sin_yaw, robot_gives_way=None) -> bool:
+    def _push_ball(self, linear, angular, heading, robot_gives_way=None) -> bool:
         """
         Resolve ball/robot overlap: move the ball out and reflect its relative speed.
 
@@ -317,44 +354,41 @@ class World:
         s = self.state
         half = c.robot_half_size
         if robot_gives_way is None:
-            dx = s[BALL_X] - s[ROBOT_X]
-            dy = s[BALL_Y] - s[ROBOT_Y]
+            offset = s[BALL_X:BALL_Y + 1] - s[ROBOT_X:ROBOT_Y + 1]
+            dx, dy = offset
             # Broad phase against the square's circumscribed circle; most worlds stop here.
             reach = half * math.sqrt(2.0) + c.ball_radius
-            hit = np.flatnonzero(dx * dx + dy * dy < reach * reach)
+            hit = (dx * dx + dy * dy < reach * reach).nonzero()[0]
             if hit.size == 0:
                 return False
-            dx, dy = dx[hit], dy[hit]
+            offset = offset[:, hit]
         else:
             hit = robot_gives_way
-            dx = s[BALL_X, hit] - s[ROBOT_X, hit]
-            dy = s[BALL_Y, hit] - s[ROBOT_Y, hit]
-        cy, sy = cos_yaw[hit], sin_yaw[hit]
-        lx = cy * dx + sy * dy
-        ly = cy * dy - sy * dx
-        gx = lx - np.clip(lx, -half, half)
-        gy = ly - np.clip(ly, -half, half)
-        g = np.sqrt(gx * gx + gy * gy)
-        touching = g < c.ball_radius
-        if not touching.any():
+            offset = s[BALL_X:BALL_Y + 1, hit] - s[ROBOT_X:ROBOT_Y + 1, hit]
+        # (x, y) pairs as (2, k) rows; rotations as in step (a - b computed as a + (-b)).
+        turn = heading[:, hit]
+        local = offset * turn[0] + offset[::-1] * (turn[1] * -ROTATION_SIGNS)  # into the robot
+        gap = local - np.clip(local, -half, half)
+        g = np.sqrt(gap[0] * gap[0] + gap[1] * gap[1])
+        keep = (g < c.ball_radius).nonzero()[0]
+        if keep.size == 0:
             return False
-        keep = np.flatnonzero(touching)
-        hit, lx, ly, gx, gy, g, cy, sy = (a[keep] for a in (hit, lx, ly, gx, gy, g, cy, sy))
+        if keep.size < hit.size:
+            hit, g, local, gap, turn = hit[keep], g[keep], local[:, keep], gap[:, keep], turn[:, keep]
         # Normal in the robot frame: from the nearest surface point, or, for a centre that
         # got inside the square, out through the face of least penetration.
         outside = g > 1e-12
-        through_x = np.abs(lx) > np.abs(ly)
+        through = np.empty(local.shape, dtype=bool)  # rows: through an x face, a y face
+        np.greater(np.abs(local[0]), np.abs(local[1]), out=through[0])
+        np.logical_not(through[0], out=through[1])
         safe_g = np.where(outside, g, 1.0)
-        side_x = np.where(lx < 0, -1.0, 1.0)
-        side_y = np.where(ly < 0, -1.0, 1.0)
-        nx = np.where(outside, gx / safe_g, np.where(through_x, side_x, 0.0))
-        ny = np.where(outside, gy / safe_g, np.where(through_x, 0.0, side_y))
-        surface_x = np.where(outside, lx - gx, np.where(through_x, side_x * half, lx))
-        surface_y = np.where(outside, ly - gy, np.where(through_x, ly, side_y * half))
-        new_lx = surface_x + nx * c.ball_radius
-        new_ly = surface_y + ny * c.ball_radius
-        world_nx = cy * nx - sy * ny
-        world_ny = sy * nx + cy * ny
+        side = np.where(local < 0, -1.0, 1.0)
+        normal = np.where(outside, gap / safe_g, np.where(through, side, 0.0))
+        surface = np.where(outside, local - gap, np.where(through, side * half, local))
+        new_lx, new_ly = surface + normal * c.ball_radius
+        spin = turn[1] * ROTATION_SIGNS
+        world_normal = normal * turn[0] + normal[::-1] * spin  # back to the field
+        cy, sy = turn
         ball_x = s[ROBOT_X, hit] + cy * new_lx - sy * new_ly
         ball_y = s[ROBOT_Y, hit] + sy * new_lx + cy * new_ly
         if robot_gives_way is None:
@@ -364,31 +398,29 @@ class World:
             s[ROBOT_X, hit] -= ball_x - s[BALL_X, hit]
             s[ROBOT_Y, hit] -= ball_y - s[BALL_Y, hit]
         # Velocity of the robot's surface point at the contact (v + w x r).
-        rx = cy * surface_x - sy * surface_y
-        ry = sy * surface_x + cy * surface_y
-        w = angular[hit]
-        point_vx = linear[hit] * cy - w * ry
-        point_vy = linear[hit] * sy + w * rx
-        closing = ((s[BALL_VX, hit] - point_vx) * world_nx
-                   + (s[BALL_VY, hit] - point_vy) * world_ny)
-        impulse = np.minimum(closing, 0.0) * (1.0 + c.robot_restitution)
-        s[BALL_VX, hit] -= impulse * world_nx
-        s[BALL_VY, hit] -= impulse * world_ny
+        arm = surface * cy + surface[::-1] * spin
+        point_v = linear[hit] * turn + angular[hit] * (arm[::-1] * ROTATION_SIGNS)
+        velocity = s[BALL_VX:BALL_VY + 1, hit]
+        closing = (velocity - point_v) * world_normal
+        impulse = np.minimum(closing[0] + closing[1], 0.0) * (1.0 + c.robot_restitution)
+        s[BALL_VX:BALL_VY + 1, hit] = velocity - impulse * world_normal
         return True
 
     def _bounce_ball(self) -> np.ndarray:
         """Reflect balls off the walls, score those in a goal; return the reflected worlds."""
         c = self.config
         s = self.state
+        outside = np.abs(s[BALL_X:BALL_Y + 1]) > self._limits()[1]
+        if not outside.any():
+            return NO_WORLDS
         r = c.ball_radius
-        limit_y = c.half_width - r
-        side = np.flatnonzero(np.abs(s[BALL_Y]) > limit_y)
+        limit_x, limit_y = c.half_length - r, c.half_width - r
+        side = outside[1].nonzero()[0]
         if side.size:
             sign = np.where(s[BALL_Y, side] < 0, -1.0, 1.0)
             s[BALL_Y, side] = sign * (2 * limit_y) - s[BALL_Y, side]
             s[BALL_VY, side] *= -c.wall_restitution
-        limit_x = c.half_length - r
-        end = np.flatnonzero(np.abs(s[BALL_X]) > limit_x)
+        end = outside[0].nonzero()[0]
         if end.size == 0:
             return side
         x = s[BALL_X, end]

@@ -14,19 +14,22 @@ caller) and applies accepted ones in a post-set callback.
 
 from __future__ import annotations
 
+from collections import abc
 import dataclasses
 import math
+from pathlib import Path
 import sys
 from typing import Any, Callable, Iterable, Sequence
 
-from pulltoy_ros.core.errors import ConfigError
+from pulltoy_ros.core.errors import ConfigError, PulltoyError, QTableError
 from pulltoy_ros.core.world import WorldConfig
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.exceptions import InvalidParameterValueException
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -54,9 +57,18 @@ def run(node_factories: Sequence[Callable[[], Node]], args: list[str] | None = N
     Build the nodes on one executor and spin; the shape of every ``main()``.
 
     Several factories make a composed process (all nodes, one executor). A parameter
-    refused at start-up is logged with its reason and gives exit code 2.
+    refused at start-up (bad value or type, a name the node does not have in its own
+    params-file section or, for a single node, on ``-p``), an unreadable params file or a
+    refused file (a Q-table) is logged with its reason and gives exit code 2.
     """
-    rclpy.init(args=args)
+    command_line = sys.argv if args is None else args
+    files = params_files(command_line)
+    logger = rclpy.logging.get_logger('pulltoy_ros')
+    try:
+        rclpy.init(args=args)
+    except rclpy_implementation.RCLError as error:
+        logger.error(f'refused to start: {error}')
+        return 2
     executor = EventsExecutor()
     nodes: list[Node] = []
     code = 0
@@ -64,11 +76,18 @@ def run(node_factories: Sequence[Callable[[], Node]], args: list[str] | None = N
         for factory in node_factories:
             nodes.append(factory())
             executor.add_node(nodes[-1])
+            reason = unknown_overrides(nodes[-1], files,
+                                       command_line if len(node_factories) == 1 else ())
+            if reason:
+                raise ConfigError(reason)
         spin(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except (InvalidParameterValueException, ConfigError) as error:
-        rclpy.logging.get_logger('pulltoy_ros').error(f'refused to start: {error}')
+    except (InvalidParameterValueException, InvalidParameterTypeException, PulltoyError) as error:
+        text = str(error)
+        if files and not isinstance(error, QTableError) and not any(f in text for f in files):
+            text += f' (parameters from {", ".join(files)})'
+        logger.error(f'refused to start: {text}')
         code = 2
     finally:
         executor.shutdown()
@@ -76,6 +95,63 @@ def run(node_factories: Sequence[Callable[[], Node]], args: list[str] | None = N
             node.destroy_node()
         rclpy.try_shutdown()
     return code
+
+
+def ros_arguments_of(command_line: Sequence[str]) -> list[str]:
+    """Return the tokens of the ``--ros-args`` sections of a command line."""
+    tokens: list[str] = []
+    inside = False
+    for token in command_line:
+        if token == '--ros-args':
+            inside = True
+        elif token == '--':
+            inside = False
+        elif inside:
+            tokens.append(token)
+    return tokens
+
+
+def params_files(command_line: Sequence[str]) -> list[str]:
+    """Return the ``--params-file`` paths of a command line."""
+    tokens = ros_arguments_of(command_line)
+    return [path for flag, path in zip(tokens, tokens[1:]) if flag == '--params-file']
+
+
+def cli_parameter_names(command_line: Sequence[str]) -> list[str]:
+    """Return the names set with ``-p name:=value`` on a command line."""
+    tokens = ros_arguments_of(command_line)
+    return [value.split(':=', 1)[0] for flag, value in zip(tokens, tokens[1:])
+            if flag in ('-p', '--param') and ':=' in value]
+
+
+def unknown_overrides(node: Node, files: Sequence[str],
+                      command_line: Sequence[str] = ()) -> str | None:
+    """
+    Why start-up values name a parameter ``node`` does not have, or None.
+
+    Only the node's own section of a params file counts (``/**`` is shared by nodes with
+    different parameters) and ``-p`` on ``command_line`` (give it only for a one-node
+    process: ``-p`` reaches every node of a process).
+    """
+    import yaml
+    if not isinstance(node, ParameterNode):
+        return None
+    own = node.get_fully_qualified_name().lstrip('/')
+    for path in files:
+        try:
+            document = yaml.safe_load(Path(path).read_text())
+        except (OSError, yaml.YAMLError):
+            continue  # rcl has already read it; nothing more to say here
+        for section, content in (document or {}).items():
+            if str(section).lstrip('/') != own or not isinstance(content, dict):
+                continue
+            for name in content.get('ros__parameters') or {}:
+                if not node.knows(name):
+                    return f'{path}: {node.unknown_reason(name)} (in section {section})'
+    for name in cli_parameter_names(command_line):
+        if not node.knows(name):
+            return f'-p {name}: {node.unknown_reason(name)}'
+    return None
 
 
 def main_of(node_class: type[Node]) -> Callable[[list[str] | None], None]:
@@ -125,7 +201,8 @@ Check = Callable[[str, Any], 'str | None']
 
 
 def finite(name: str, value) -> str | None:
-    values = value if isinstance(value, (list, tuple)) else [value]
+    # A remote set gives a double array as array.array, a start-up value as a list.
+    values = value if isinstance(value, abc.Sequence) and not isinstance(value, str) else [value]
     if any(isinstance(v, float) and not math.isfinite(v) for v in values):
         return f'{name} must be finite, got {value!r}'
     return None
@@ -200,11 +277,28 @@ class ParameterNode(Node):
         self.values: dict[str, Any] = {}
         self._types = {key: Parameter.Type.from_parameter_value(spec.default)
                        for key, spec in self.PARAMETERS.items()}
+        self._declared = False
         self.add_on_set_parameters_callback(self._validate)
         for key, spec in self.PARAMETERS.items():
-            descriptor = ParameterDescriptor(name=key, description=spec.description)
+            # Types are checked by _validate, whose reason names the parameter and the fix
+            # (rclpy's own check would answer first with "Wrong parameter type").
+            descriptor = ParameterDescriptor(name=key, description=spec.description,
+                                             dynamic_typing=True)
             self.values[key] = self.declare_parameter(key, spec.default, descriptor).value
+        # Cross-field rules once every value is known, so the reason names the real culprit.
+        reason = self.check_values(self.values)
+        if reason:
+            raise ConfigError(reason)
+        self._declared = True
         self.add_post_set_parameters_callback(self._applied)
+
+    def knows(self, name: str) -> bool:
+        """True for the node's own parameters and rclpy's (``use_sim_time``, ...)."""
+        return name in self.PARAMETERS or self.has_parameter(name)
+
+    def unknown_reason(self, name: str) -> str:
+        return (f'unknown parameter {name!r}; {self.get_name()} has '
+                f'{", ".join(sorted(self.PARAMETERS))}')
 
     def check_values(self, values: dict[str, Any]) -> str | None:
         """Cross-field validation of a complete candidate set; return a reason to refuse."""
@@ -221,7 +315,7 @@ class ParameterNode(Node):
                 return SetParametersResult(successful=False, reason=reason)
             if parameter.name in self.PARAMETERS:
                 candidate[parameter.name] = parameter.value
-        if len(candidate) == len(self.PARAMETERS):
+        if self._declared:
             reason = self.check_values(candidate)
             if reason:
                 return SetParametersResult(successful=False, reason=reason)
@@ -230,10 +324,7 @@ class ParameterNode(Node):
     def _reason(self, parameter: Parameter) -> str | None:
         spec = self.PARAMETERS.get(parameter.name)
         if spec is None:
-            if self.has_parameter(parameter.name):
-                return None  # rclpy's own (use_sim_time, ...)
-            known = ', '.join(sorted(self.PARAMETERS))
-            return f'unknown parameter {parameter.name!r}; {self.get_name()} has {known}'
+            return None if self.knows(parameter.name) else self.unknown_reason(parameter.name)
         expected = self._types[parameter.name]
         if parameter.type_ != expected:
             return (f'{parameter.name} must be {TYPE_NAMES.get(expected, expected.name)}, '
@@ -242,7 +333,7 @@ class ParameterNode(Node):
 
     def _applied(self, parameters: Iterable[Parameter]) -> None:
         names = {p.name for p in parameters if p.name in self.PARAMETERS}
-        if not names or len(self.values) < len(self.PARAMETERS):
+        if not names or not self._declared:
             return
         for parameter in parameters:
             if parameter.name in names:

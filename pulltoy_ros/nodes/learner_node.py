@@ -14,26 +14,39 @@ that the sim's reset answer names, so the lockstep handshake survives the reset.
 baseline: head straight for the ball, no table). With ``table`` set, training resumes from
 the file if it exists and saves it atomically every ``save_every`` episodes and on
 shutdown. After ``episodes`` finished episodes (0: no limit) the node stops resetting.
+
+Faults: odometry that is not finite, far outside the field (beyond twice its half size,
+or faster than ten times ``max_wheel_speed``) or not in frame ``field`` makes the learner
+repeat its last angle; a goal pose that is not finite or not in ``field`` is ignored;
+each with a throttled warning. A pair stamped before the last state means that sim time
+went back (a restarted sim): the episode in flight is dropped and the learner starts over
+from that state. Without a new state for ``WAIT_PERIOD`` s it says what it waits for,
+every ``WAIT_PERIOD`` s, and asks ``reset`` again when an answer is that late.
 """
 
 from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
+import struct
+import time
 
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
-from pulltoy_ros.bag.cdr import odometry_stamp
+import numpy as np
+from pulltoy_ros.bag.cdr import ENCAPSULATION, odometry_stamp
 from pulltoy_ros.bag.errors import BagError
 from pulltoy_ros.core.agent import Agent, Mode
 from pulltoy_ros.core.args import LearnerArgs
-from pulltoy_ros.core.errors import ConfigError
+from pulltoy_ros.core.errors import ConfigError, QTableError
+from pulltoy_ros.core.qtable import load_table
+from pulltoy_ros.core.world import STATE_SIZE, WorldConfig
 from pulltoy_ros.nodes.base import (
     any_value, HeldPublisher, LATCHED_QOS, main_of, non_negative, non_negative_finite, one_of,
     Param, ParameterNode, STREAM_QOS, WARN_PERIOD, world_config, world_config_reason,
-    world_parameters)
-from pulltoy_ros.nodes.messages import cdr_to_state
+    steady_clock, world_parameters)
+from pulltoy_ros.nodes.messages import cdr_to_state, FIELD_FRAME
 from rclpy.callback_groups import ReentrantCallbackGroup
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
@@ -41,6 +54,12 @@ from std_srvs.srv import Trigger
 MODES = {'train': Mode.TRAIN, 'eval': Mode.GREEDY, 'pulltoy': Mode.PULLTOY}
 TRAINER_ONLY = {'num_worlds', 'eval_every', 'eval_starts', 'eval_seed', 'episodes'}
 GOAL_TOLERANCE = 1e-6  # m
+WAIT_PERIOD = 2.0  # s without a new state before the learner says what it waits for
+SPEED_FACTOR = 10.0  # odometry faster than this x max_wheel_speed is not from a sim
+STATE_NAMES = ('robot x', 'robot y', 'robot yaw', 'V_right', 'V_left', 'ball x', 'ball y',
+               'ball vx', 'ball vy')
+# Serialized header.frame_id of the sim's messages: length, then the NUL-terminated text.
+FRAME_BYTES = struct.pack('<I', len(FIELD_FRAME) + 1) + FIELD_FRAME.encode() + b'\0'
 LEARNER_DEFAULTS = LearnerArgs()
 
 
@@ -61,6 +80,34 @@ def learner_parameters() -> dict[str, Param]:
             check = any_value
         table[field.name] = Param(default, f'LearnerArgs.{field.name}', check)
     return table
+
+
+def state_bounds(config: WorldConfig) -> np.ndarray:
+    """Largest magnitude of each state entry a sim of ``config`` can publish, with margin."""
+    speed = SPEED_FACTOR * config.max_wheel_speed
+    return np.array([config.field_length, config.field_width, np.inf, speed, speed,
+                     config.field_length, config.field_width, speed, speed])
+
+
+def implausible(state: np.ndarray, bounds: np.ndarray) -> str | None:
+    """Why a finite state cannot come from the sim (far off the field, too fast), or None."""
+    beyond = np.flatnonzero(np.abs(state) > bounds)
+    if beyond.size == 0:
+        return None
+    index = int(beyond[0])
+    return (f'odometry has {STATE_NAMES[index]} = {float(state[index])!r}, beyond '
+            f'+-{float(bounds[index])!r} '
+            '(twice the field, or ten times max_wheel_speed)')
+
+
+def frame_reason(data: bytes, topic: str) -> str | None:
+    """Why a serialized Odometry is not in frame ``field``, or None."""
+    if data[ENCAPSULATION + 8:ENCAPSULATION + 8 + len(FRAME_BYTES)] == FRAME_BYTES:
+        return None
+    (size,) = struct.unpack_from('<I', data, ENCAPSULATION + 8)
+    start = ENCAPSULATION + 12
+    frame = data[start:start + size].rstrip(b'\0').decode(errors='replace')
+    return f'{topic} has frame_id {frame!r}, expected {FIELD_FRAME!r}'
 
 
 def learner_args(values: dict) -> LearnerArgs:
@@ -88,6 +135,7 @@ class LearnerNode(ParameterNode):
     def __init__(self, **kwargs):
         super().__init__('learner_node', **kwargs)
         self.world = world_config(self.values)
+        self.bounds = state_bounds(self.world)
         self.agent = self._make_agent()
         # Serialized Odometry (raw subscriptions: decoding two rclpy messages per step
         # cost more than the agent's step); bag.cdr reads the few fields used.
@@ -97,6 +145,9 @@ class LearnerNode(ParameterNode):
         self.last_stamp = -1
         self.min_stamp = 0
         self.awaiting_reset = False
+        self.reset_future = None
+        self.reset_sent = 0.0  # time.monotonic() of the pending reset request
+        self.state_time = time.monotonic()  # of the last state acted on
         self.last_angle = 0.0
         self.done_episodes = 0
         self.angle_pub = HeldPublisher(self, Float64, 'pulltoy/angle')
@@ -112,6 +163,8 @@ class LearnerNode(ParameterNode):
                                                      self.on_own_goal, LATCHED_QOS)
         self.reset_client = self.create_client(Trigger, 'reset',
                                                callback_group=ReentrantCallbackGroup())
+        self.wait_timer = self.create_timer(WAIT_PERIOD, self.on_wait_timer,
+                                            clock=steady_clock())
 
     def _make_agent(self) -> Agent:
         args = learner_args(self.values)
@@ -128,19 +181,28 @@ class LearnerNode(ParameterNode):
     # -- inputs -----------------------------------------------------------------------
 
     def on_goal(self, msg: PoseStamped) -> None:
-        self._check_goal(msg, self.world.opponent_goal, 'goal/pose')
-        self.goal_known = True
-        self.try_step()
+        if self._check_goal(msg, self.world.opponent_goal, 'goal/pose'):
+            self.goal_known = True
+            self.try_step()
 
     def on_own_goal(self, msg: PoseStamped) -> None:
         self._check_goal(msg, self.world.own_goal, 'own_goal/pose')
 
-    def _check_goal(self, msg: PoseStamped, expected: tuple[float, float], topic: str) -> None:
-        error = max(abs(msg.pose.position.x - expected[0]), abs(msg.pose.position.y - expected[1]))
+    def _check_goal(self, msg: PoseStamped, expected: tuple[float, float], topic: str) -> bool:
+        """Warn about a goal pose that is unusable (False) or not where expected."""
+        position = msg.pose.position
+        if msg.header.frame_id != FIELD_FRAME or not np.isfinite([position.x, position.y]).all():
+            self.get_logger().warning(
+                f'{topic} ignored: frame_id {msg.header.frame_id!r} (expected '
+                f'{FIELD_FRAME!r}), position ({position.x}, {position.y})',
+                throttle_duration_sec=WARN_PERIOD)
+            return False
+        error = max(abs(position.x - expected[0]), abs(position.y - expected[1]))
         if error > GOAL_TOLERANCE:
             self.get_logger().warning(
                 f'{topic} at ({msg.pose.position.x}, {msg.pose.position.y}) but my world '
                 f'parameters put it at {expected}: give both nodes the same field constants')
+        return True
 
     def on_robot(self, data: bytes) -> None:
         self.robot = data
@@ -163,12 +225,19 @@ class LearnerNode(ParameterNode):
             self.get_logger().warning(f'odometry ignored: {error}',
                                       throttle_duration_sec=WARN_PERIOD)
             return
+        if paired and stamp < self.last_stamp and not self.finished:
+            self.get_logger().warning(
+                f'odometry stamped {stamp} ns, before the last state ({self.last_stamp} ns): '
+                'sim time went back (a restarted sim?); dropping the episode in flight and '
+                'starting over from this state', throttle_duration_sec=WARN_PERIOD)
+            self.start_over()
         if (self.awaiting_reset or not paired
                 or stamp <= self.last_stamp or stamp < self.min_stamp or self.finished):
             return
         self.last_stamp = stamp
+        self.state_time = time.monotonic()
         try:
-            state = cdr_to_state(self.robot, self.ball, self.world)
+            state = self._state()
         except ValueError as error:
             self.get_logger().warning(f'holding the last angle: {error}',
                                       throttle_duration_sec=WARN_PERIOD)
@@ -182,6 +251,53 @@ class LearnerNode(ParameterNode):
         else:
             self.last_angle = result.angle
             self.angle_pub.publish(Float64(data=result.angle))
+
+    def _state(self) -> np.ndarray:
+        """The state of the odometry pair; ValueError if it cannot come from the sim."""
+        reason = frame_reason(self.robot, 'robot/odom') or frame_reason(self.ball, 'ball/odom')
+        if reason:
+            raise ValueError(reason)
+        state = cdr_to_state(self.robot, self.ball, self.world)
+        reason = implausible(state, self.bounds)
+        if reason:
+            raise ValueError(reason)
+        return state
+
+    def start_over(self) -> None:
+        """Forget the episode in flight and any pending reset (sim time went back)."""
+        self.agent.abandon()
+        if self.reset_future is not None:
+            self.reset_client.remove_pending_request(self.reset_future)
+            self.reset_future = None
+        self.awaiting_reset = False
+        self.last_stamp = -1
+        self.min_stamp = 0
+
+    def on_wait_timer(self) -> None:
+        """Say what the learner waits for; ask ``reset`` again if its answer is late."""
+        age = time.monotonic() - self.state_time
+        if self.finished or age < WAIT_PERIOD:
+            return
+        publishers = self.robot_sub.get_publisher_count()
+        if not self.goal_known:
+            what = 'goal/pose'
+        elif self.awaiting_reset:
+            what = 'the answer of reset'
+        else:
+            what = 'the next robot/odom and ball/odom'
+        self.get_logger().warning(f'waiting for the sim: no new state for {age:.1f} s, '
+                                  f'waiting for {what} ({publishers} robot/odom publisher(s))')
+        late = time.monotonic() - self.reset_sent >= WAIT_PERIOD
+        if self.awaiting_reset and late and self.reset_client.service_is_ready():
+            self.get_logger().warning('asking reset again')
+            self.request_reset()
+
+    def request_reset(self) -> None:
+        if self.reset_future is not None:
+            self.reset_client.remove_pending_request(self.reset_future)
+        self.reset_sent = time.monotonic()
+        self.reset_future = self.reset_client.call_async(Trigger.Request())
+        self.reset_future.add_done_callback(self.on_reset_done)
 
     @property
     def finished(self) -> bool:
@@ -201,9 +317,12 @@ class LearnerNode(ParameterNode):
         if not self.reset_client.service_is_ready():
             self.get_logger().warning('reset service not available; waiting for it',
                                       throttle_duration_sec=WARN_PERIOD)
-        self.reset_client.call_async(Trigger.Request()).add_done_callback(self.on_reset_done)
+        self.request_reset()
 
     def on_reset_done(self, future) -> None:
+        if future is not self.reset_future:
+            return  # answer to a request given up on
+        self.reset_future = None
         response = future.result()
         _, _, stamp = response.message.rpartition('stamp_ns=')
         self.min_stamp = int(stamp) if stamp.isdigit() else self.last_stamp + 1
@@ -232,15 +351,26 @@ class LearnerNode(ParameterNode):
 
     def check_values(self, values) -> str | None:
         try:
-            learner_args(values)
+            args = learner_args(values)
         except ConfigError as error:
             return str(error)
+        path = values['table']
+        if path and Path(path).exists():
+            try:  # a table file that does not fit is refused, never written over
+                load_table(path, args)
+            except QTableError as error:
+                return str(error)
         return world_config_reason(values)
 
     def apply(self, names: set[str]) -> None:
-        if names <= {'episodes', 'save_every', 'table'}:
+        if names <= {'episodes', 'save_every'}:
+            return
+        if names == {'table'}:
+            if Path(self.values['table']).is_file():  # resume from it, as at start-up
+                self.agent = self._make_agent()
             return
         self.world = world_config(self.values)
+        self.bounds = state_bounds(self.world)
         mode = MODES[self.values['mode']]
         try:  # same problem shape: keep what was learned
             agent = Agent(learner_args(self.values), self.world, self.agent.table, mode)

@@ -5,10 +5,13 @@ The angle is phi_f of eq. (1.2) for ``method: pulltoy`` (from the front edge to 
 target, positive to the left) or omega of eq. (1.1) for ``method: thruster``. The wheel
 speeds of the law are scaled to ``max_wheel_speed`` (ratio kept) and sent as a Twist:
 ``linear.x = (V_r + V_l)/2``, ``angular.z = (V_r - V_l)/L``. A NaN/inf angle stops the
-robot (a zero Twist, so a lockstep loop keeps turning) with a throttled warning.
+robot (a zero Twist, so a lockstep loop keeps turning) with a throttled warning; so does
+an angle beyond +-2 pi (huge values are no angle: wrapping them would give noise).
 """
 
 from __future__ import annotations
+
+import math
 
 from geometry_msgs.msg import Twist
 from pulltoy_ros.core.control import limit_wheels, pulltoy, thruster, wheels_to_twist
@@ -20,11 +23,14 @@ from pulltoy_ros.nodes.base import (
 from std_msgs.msg import Float64
 
 DEFAULTS = WorldConfig()
+MAX_ANGLE = 2.0 * math.pi  # rad; an angle from the front edge is within (-pi, pi]
 
 
 def angle_to_twist(angle: float, method: str, speed: float, gain: float,
                    wheel_separation: float, max_wheel_speed: float) -> tuple[float, float]:
-    """``(linear.x, angular.z)`` the node publishes for ``angle``; raises on NaN/inf."""
+    """``(linear.x, angular.z)`` the node publishes for ``angle``; raises on NaN/inf/huge."""
+    if abs(angle) > MAX_ANGLE:  # NaN passes on to the laws, which name it
+        raise ConfigError(f'{angle!r} rad is beyond +-2 pi')
     if method == 'thruster':
         wheels = thruster(angle, speed, gain, wheel_separation)
     else:
@@ -57,7 +63,8 @@ class PulltoyNode(ParameterNode):
         try:
             twist.linear.x, twist.angular.z = angle_to_twist(msg.data, **self.values)
         except ConfigError as error:
-            self.get_logger().warning(f'robot stopped: {error}', throttle_duration_sec=WARN_PERIOD)
+            self.get_logger().warning(f'robot stopped: pulltoy/angle {msg.data!r} refused: {error}',
+                                      throttle_duration_sec=WARN_PERIOD)
         self.cmd_pub.publish(twist)
 
 

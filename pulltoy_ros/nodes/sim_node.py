@@ -21,7 +21,7 @@ from __future__ import annotations
 from geometry_msgs.msg import PoseStamped, Twist
 from nav_msgs.msg import Odometry
 import numpy as np
-from pulltoy_ros.core.control import twist_to_wheels
+from pulltoy_ros.core.control import limit_wheels, require_finite, twist_to_wheels
 from pulltoy_ros.core.errors import ConfigError
 from pulltoy_ros.core.world import Placement, Scenario, World
 from pulltoy_ros.nodes.base import (
@@ -35,6 +35,7 @@ from std_srvs.srv import SetBool, Trigger
 from visualization_msgs.msg import MarkerArray
 
 MATCH_POLL = 0.02  # s between checks for the lockstep peers
+SPEED_TOLERANCE = 1e-9  # relative; a limited command converted back and forth may round up
 
 
 class SimNode(ParameterNode):
@@ -69,6 +70,7 @@ class SimNode(ParameterNode):
         self.pending_command: tuple[float, float] | None = None
         self.next_marker_ns = 0
         self.peers_matched = False
+        self.listeners = 0  # matched odometry subscribers at the last check
         self._start_episode()
         self.robot_pub = self.create_publisher(Odometry, 'robot/odom', STREAM_QOS)
         self.ball_pub = self.create_publisher(Odometry, 'ball/odom', STREAM_QOS)
@@ -125,27 +127,42 @@ class SimNode(ParameterNode):
         self.step(*((0.0, 0.0) if timeout and age > timeout else self.command))
 
     def check_peers(self) -> None:
-        """Lockstep: publish the current state when the loop's peers (re)appear."""
+        """
+        Lockstep: publish the current state when the loop's peers (re)appear.
+
+        A new odometry subscriber counts too: a learner restarted after a kill -9 joins
+        while its dead predecessor is still matched (until its DDS lease runs out, 20 s)
+        and would otherwise wait for a state that went to the dead one.
+        """
         if self.paused:
             return  # an edge seen after resuming
-        matched = (min(self.robot_pub.get_subscription_count(),
-                       self.ball_pub.get_subscription_count()) > 0
-                   and self.cmd_sub.get_publisher_count() > 0)
-        if matched and not self.peers_matched and self.values['lockstep']:
+        listeners = min(self.robot_pub.get_subscription_count(),
+                        self.ball_pub.get_subscription_count())
+        matched = listeners > 0 and self.cmd_sub.get_publisher_count() > 0
+        if (matched and self.values['lockstep']
+                and (not self.peers_matched or listeners > self.listeners)):
             self.publish_state()
         self.peers_matched = matched
+        self.listeners = listeners
 
     # -- callbacks --------------------------------------------------------------------
 
     def on_cmd_vel(self, msg: Twist) -> None:
+        config = self.world.config
         try:
-            wheels = twist_to_wheels(msg.linear.x, msg.angular.z,
-                                     self.world.config.wheel_separation)
-            command = (float(wheels[0]), float(wheels[1]))
+            wheels = require_finite('wheel speeds', twist_to_wheels(
+                msg.linear.x, msg.angular.z, config.wheel_separation))
         except ConfigError as error:
             self.get_logger().warning(f'cmd_vel ignored, robot stopped: {error}',
                                       throttle_duration_sec=WARN_PERIOD)
-            command = (0.0, 0.0)
+            wheels = np.zeros(2)
+        if np.abs(wheels).max() > config.max_wheel_speed * (1.0 + SPEED_TOLERANCE):
+            self.get_logger().warning(
+                f'cmd_vel (linear.x {msg.linear.x!r}, angular.z {msg.angular.z!r}) asks for '
+                f'wheel speeds {wheels.tolist()} m/s, beyond max_wheel_speed '
+                f'{config.max_wheel_speed}: scaled down', throttle_duration_sec=WARN_PERIOD)
+            wheels = np.array(limit_wheels(*wheels, config.max_wheel_speed))
+        command = (float(wheels[0]), float(wheels[1]))
         self.command = command
         self.command_time = self.get_clock().now()
         if self.values['lockstep']:
