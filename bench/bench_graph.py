@@ -108,7 +108,8 @@ def profile_chain(repeats: int = 2000) -> list[tuple[str, float]]:
     from pulltoy_ros.core.args import LearnerArgs
     from pulltoy_ros.core.control import twist_to_wheels
     from pulltoy_ros.core.world import World, WorldConfig
-    from pulltoy_ros.nodes.messages import odometry_to_state, state_to_odometry
+    from pulltoy_ros.nodes.messages import (
+        cdr_to_state, odometry_to_state, state_to_cdr, state_to_odometry)
     from pulltoy_ros.nodes.pulltoy_node import angle_to_twist
 
     config = WorldConfig()
@@ -117,6 +118,7 @@ def profile_chain(repeats: int = 2000) -> list[tuple[str, float]]:
     agent = Agent(LearnerArgs(task='ball'), config)
     robot, ball = state_to_odometry(world.state[:, 0], config, 0)
     state = odometry_to_state(robot, ball, config)
+    raw = state_to_cdr(world.state[:, 0], config, 0)
 
     def timed(function) -> float:
         start = time.perf_counter()
@@ -130,8 +132,11 @@ def profile_chain(repeats: int = 2000) -> list[tuple[str, float]]:
             world.state[:, 0], config, 0))),
         ('sim: serialize 2 Odometry', timed(lambda: (serialize_message(robot),
                                                      serialize_message(ball)))),
+        ('sim: state_to_cdr (2 msgs, used)', timed(lambda: state_to_cdr(
+            world.state[:, 0], config, 0))),
         ('sim: twist_to_wheels', timed(lambda: twist_to_wheels(0.3, 1.0, 0.075))),
         ('learner: odometry_to_state', timed(lambda: odometry_to_state(robot, ball, config))),
+        ('learner: cdr_to_state (used)', timed(lambda: cdr_to_state(*raw, config))),
         ('learner: Agent.step', timed(lambda: agent.step(state))),
         ('pulltoy: angle_to_twist', timed(lambda: angle_to_twist(
             0.3, 'pulltoy', 1.0, 1.0, 0.075, 1.2))),

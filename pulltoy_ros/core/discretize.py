@@ -80,6 +80,12 @@ class StateSpace:
         object.__setattr__(self, 'goal_edges', check_edges('goal_edges', self.goal_edges))
         if not (math.isfinite(self.still_speed) and self.still_speed > 0):
             raise ConfigError(f'still_speed must be finite and > 0, got {self.still_speed!r}')
+        # Ball and goal edges as the rows of one array (the shorter padded with inf, which
+        # no distance reaches), so that both distances are binned by one comparison.
+        rows = np.full((2, max(len(self.ball_edges), len(self.goal_edges))), np.inf)
+        rows[0, :len(self.ball_edges)] = self.ball_edges
+        rows[1, :len(self.goal_edges)] = self.goal_edges
+        object.__setattr__(self, '_edge_rows', rows)
 
     @property
     def shape(self) -> tuple[int, int, int, int, int]:
@@ -115,18 +121,22 @@ class StateSpace:
         angle = np.arctan2(cos_yaw * dy - sin_yaw * dx, cos_yaw * dx + sin_yaw * dy)
         distance = np.sqrt(dx * dx + dy * dy)
         bins = angle_bins(angle)
+        rings = distance_bins(distance, self._edge_rows)
         index = bins[0] * (len(self.ball_edges) + 1)
-        index += distance_bins(distance[0], self.ball_edges)
+        index += rings[0]
         index *= ANGLE_BINS
         index += bins[1]
         index *= len(self.goal_edges) + 1
-        index += distance_bins(distance[1], self.goal_edges)
+        index += rings[1]
         index *= VELOCITY_CLASSES
         index += self.velocity_classes(state[BALL_VX], state[BALL_VY], dx[0], dy[0])
         return Observation(index, angle[0], distance[0], angle[1], distance[1])
 
     def velocity_classes(self, vx, vy, line_x, line_y) -> np.ndarray:
         """Class 0..4 of the ball velocity (vx, vy) against the robot->ball line."""
+        moving = vx * vx + vy * vy >= self.still_speed * self.still_speed
+        if not moving.any():  # every ball still (most steps of the ball tasks)
+            return np.zeros(moving.shape, dtype=np.intp)
         along = vx * line_x + vy * line_y
         across = line_x * vy - line_y * vx
         lengthwise = np.abs(along) >= np.abs(across)
@@ -134,7 +144,7 @@ class StateSpace:
         classes = (np.where(lengthwise, along, across) <= 0).astype(np.intp)
         classes *= 2
         classes += 2 - lengthwise
-        classes *= vx * vx + vy * vy >= self.still_speed * self.still_speed
+        classes *= moving
         return classes
 
     def decode(self, index) -> tuple[np.ndarray, ...]:
@@ -155,12 +165,16 @@ def angle_bins(angle: np.ndarray) -> np.ndarray:
     return bins
 
 
-def distance_bins(distance: np.ndarray, edges: tuple[float, ...]) -> np.ndarray:
-    """Bin k of each distance: ``edges[k-1] <= d < edges[k]`` (comparisons beat searchsorted)."""
-    bins = (distance >= edges[0]).astype(np.intp)
-    for edge in edges[1:]:
-        bins += distance >= edge
-    return bins
+def distance_bins(distance: np.ndarray, edges) -> np.ndarray:
+    """
+    Bin k of each distance: ``edges[k-1] <= d < edges[k]`` (comparisons beat searchsorted).
+
+    ``edges`` (E,) bins distances of any shape; (R, E) bins the rows of (R, N) distances,
+    each by its own edges.
+    """
+    edges = np.asarray(edges, dtype=float)
+    distance = np.asarray(distance)
+    return (distance[..., None, :] >= edges[..., None]).sum(axis=-2, dtype=np.intp)
 
 
 def bin_centres(bins) -> np.ndarray:

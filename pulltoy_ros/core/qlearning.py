@@ -41,6 +41,7 @@ Seeds
 
 from __future__ import annotations
 
+import functools
 from typing import NamedTuple
 
 import numpy as np
@@ -69,9 +70,16 @@ def greedy_actions(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     weighted by 2**-a and summed: the exponent of the sum is the first maximiser, and
     the sum equals sum(2**-a) exactly when every action ties (exact for A <= 53).
     """
-    weights = 0.5 ** np.arange(len(values))
+    weights, all_tie = _tie_weights(len(values))
     code = weights @ (values == values.max(axis=0))
-    return 1 - np.frexp(code)[1], code == weights.sum()
+    return 1 - np.frexp(code)[1], code == all_tie
+
+
+@functools.lru_cache(maxsize=8)
+def _tie_weights(count: int) -> tuple[np.ndarray, float]:
+    """2**-a for a < count, and their sum (the code of an all-tie column)."""
+    weights = 0.5 ** np.arange(count)
+    return weights, weights.sum()
 
 
 def select_actions(table: np.ndarray, states: np.ndarray, epsilon: float,
@@ -136,7 +144,7 @@ class HeldActions:
 
     def due(self, next_index: np.ndarray, done: np.ndarray) -> np.ndarray:
         """Return the worlds whose decision ends: new state index, or episode over."""
-        return np.flatnonzero(done | (next_index != self.state))
+        return (done | (next_index != self.state)).nonzero()[0]
 
     def learn(self, table: np.ndarray, worlds: np.ndarray, next_index: np.ndarray,
               terminated: np.ndarray, alpha: float, scratch: np.ndarray | None = None) -> None:

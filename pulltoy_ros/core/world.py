@@ -195,7 +195,8 @@ class World:
             start = self._sample(rng, scenario, index.size)
         self.state[:, index] = start
         self.scored[index] = 0
-        if self._heading_yaw is not None:  # keep the cache valid for the other worlds
+        if self._heading_yaw is not None and self._heading_yaw.shape == (self.state.shape[1],):
+            # Keep the heading cache valid for the other worlds.
             self._heading_yaw[index] = start[ROBOT_YAW]
             self._heading[0, index] = np.cos(start[ROBOT_YAW])
             self._heading[1, index] = np.sin(start[ROBOT_YAW])

@@ -18,7 +18,9 @@ from collections import abc
 import dataclasses
 import math
 from pathlib import Path
+import signal
 import sys
+import threading
 from typing import Any, Callable, Iterable, Sequence
 
 from pulltoy_ros.core.errors import ConfigError, PulltoyError, QTableError
@@ -90,11 +92,25 @@ def run(node_factories: Sequence[Callable[[], Node]], args: list[str] | None = N
         logger.error(f'refused to start: {text}')
         code = 2
     finally:
+        ignore_stop_signals()
         executor.shutdown()
         for node in reversed(nodes):
             node.destroy_node()
         rclpy.try_shutdown()
+        ignore_stop_signals()  # try_shutdown restores the handlers rclpy found
     return code
+
+
+def ignore_stop_signals() -> None:
+    """
+    Let a second Ctrl-C / SIGTERM (a user's, or a supervisor's) not cut the clean-up short.
+
+    A KeyboardInterrupt inside ``destroy_node`` ends the process before Fast DDS removes
+    its shared-memory files from /dev/shm.
+    """
+    if threading.current_thread() is threading.main_thread():
+        for number in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(number, signal.SIG_IGN)
 
 
 def ros_arguments_of(command_line: Sequence[str]) -> list[str]:

@@ -21,7 +21,8 @@ repeat its last angle; a goal pose that is not finite or not in ``field`` is ign
 each with a throttled warning. A pair stamped before the last state means that sim time
 went back (a restarted sim): the episode in flight is dropped and the learner starts over
 from that state. Without a new state for ``WAIT_PERIOD`` s it says what it waits for,
-every ``WAIT_PERIOD`` s, and asks ``reset`` again when an answer is that late.
+every ``WAIT_PERIOD`` s, and asks ``reset`` again when an answer is that late, or sends
+its last angle again (a lockstep command lost to a dead or not yet matched sim).
 """
 
 from __future__ import annotations
@@ -291,6 +292,11 @@ class LearnerNode(ParameterNode):
         if self.awaiting_reset and late and self.reset_client.service_is_ready():
             self.get_logger().warning('asking reset again')
             self.request_reset()
+        elif self.goal_known and not self.awaiting_reset and self.last_stamp >= 0:
+            # The command may have gone to a sim that died (or to a new one not matched
+            # yet): a lockstep loop stalls for good without it. A paused sim holds one.
+            self.get_logger().warning(f'sending the last angle {self.last_angle!r} again')
+            self.angle_pub.publish(Float64(data=self.last_angle))
 
     def request_reset(self) -> None:
         if self.reset_future is not None:

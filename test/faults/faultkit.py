@@ -9,8 +9,9 @@ import signal
 
 from pulltoy_ros.testing import clean_shared_memory, NodeProcess, RosGraph
 
-SHM = Path('/dev/shm')
 FASTDDS_SHM = re.compile(r'^(sem\.)?(fastrtps|fast_datasharing|fastdds)')
+# Ports below 7400 (the RTPS base of domain 0) are shared by every domain on the machine.
+SHARED_PORT = re.compile(r'^(sem\.)?fastrtps_port7[0-3]\d\d(_el|_mutex)?$')
 
 
 def full_log(process: NodeProcess) -> str:
@@ -74,16 +75,15 @@ def descendants(pid: int) -> set[int]:
     return found
 
 
-def fastdds_shm_files() -> set[str]:
-    """Names of the Fast DDS files in /dev/shm."""
-    return {path.name for path in SHM.iterdir() if FASTDDS_SHM.match(path.name)}
+def shm_files_in_use(pids: set[int] | None = None) -> set[str]:
+    """
+    Fast DDS files in /dev/shm that ``pids`` (default: any process) have open or mapped.
 
-
-def shm_files_in_use() -> set[str]:
-    """Names of /dev/shm files that some live process has open or mapped."""
+    The ports every domain shares (below 7400) are left out: they outlive any one run.
+    """
     used: set[str] = set()
     for entry in Path('/proc').iterdir():
-        if not entry.name.isdigit():
+        if not entry.name.isdigit() or (pids is not None and int(entry.name) not in pids):
             continue
         try:
             for fd in (entry / 'fd').iterdir():
@@ -95,4 +95,4 @@ def shm_files_in_use() -> set[str]:
                     used.add(line.split('/dev/shm/', 1)[1].split(' ')[0])
         except OSError:
             continue
-    return used
+    return {name for name in used if FASTDDS_SHM.match(name) and not SHARED_PORT.match(name)}

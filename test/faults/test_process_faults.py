@@ -30,18 +30,19 @@ from pulltoy_ros.tools.bringup import write_params_file
 import pytest
 from std_srvs.srv import SetBool
 
-from faultkit import (
-    descendants, fastdds_shm_files, full_log, kill9, shm_files_in_use, wait_for_log)
+from faultkit import descendants, full_log, kill9, shm_files_in_use, wait_for_log
 
 pytestmark = pytest.mark.ros
 DEEP = 100_000  # probe history: nothing may be dropped at full lockstep speed
 SAVE_EVERY = 5
 
 
-def graph_params(tmp_path: Path, name: str = 'params.yaml', **learner) -> Path:
+def graph_params(tmp_path: Path, name: str = 'params.yaml', paused: bool = True,
+                 **learner) -> Path:
+    """A lockstep ``ball`` graph's params file; the sim starts paused unless told not to."""
     options = GraphOptions(task='ball', episodes=0, seed=2,
                            overrides={'learner_node': {'init': 'zero', **learner},
-                                      'sim_node': {'start_paused': True}})
+                                      'sim_node': {'start_paused': paused}})
     return write_params_file(options, tmp_path / name)
 
 
@@ -110,8 +111,10 @@ def test_sim_killed_while_the_learner_waits_then_a_new_sim_takes_over(ros_graph,
     assert learner.running()
 
     count = len(episodes)
-    sim = ros_graph.start('sim_node', params_file=params)
-    assert ros_graph.call(SetBool, 'pause', SetBool.Request(data=False)).success
+    # Not paused: the dead sim's pause service still looks ready (its DDS lease lasts
+    # 20 s), so a call to it could go nowhere; the learner's reset retries cope with that.
+    sim = ros_graph.start('sim_node', params_file=graph_params(tmp_path, 'new.yaml', False),
+                          wait=False)
     episodes.wait_for(count + 3, timeout=30.0)
     wait_for_log(ros_graph, learner, 'sim time went back', after=mark)
     assert learner.running() and sim.running()
@@ -154,7 +157,6 @@ def test_recorder_killed_during_a_run_leaves_a_bag_that_recover_rebuilds(ros_gra
 
 
 def test_sigterm_to_the_bring_up_leaves_no_child_and_no_stale_shared_memory(tmp_path):
-    shm_before = fastdds_shm_files()
     command = [str(Path(sys.executable).parent / 'pulltoy'), 'graph', '--task', 'ball',
                '--episodes', '100000', '--isolated', '--workdir', str(tmp_path / 'work'),
                '--bag', str(tmp_path / 'run.mcap')]
@@ -168,6 +170,11 @@ def test_sigterm_to_the_bring_up_leaves_no_child_and_no_stale_shared_memory(tmp_
                 break
         children = descendants(bringup.pid)
         assert len(children) >= 4, (children, output)  # 3 nodes + recorder
+        # Fast DDS's files of the run (ports, segments, their locks and mutexes).
+        owners = {pid: (Path(f'/proc/{pid}/cmdline').read_bytes().replace(b'\0', b' ')[:90],
+                        shm_files_in_use({pid})) for pid in children | {bringup.pid}}
+        run_files = set().union(*(files for _, files in owners.values()))
+        assert run_files
         bringup.send_signal(signal.SIGTERM)
         rest, _ = bringup.communicate(timeout=30)
         assert bringup.returncode == 130, ''.join(output) + rest
@@ -177,8 +184,11 @@ def test_sigterm_to_the_bring_up_leaves_no_child_and_no_stale_shared_memory(tmp_
             bringup.kill()
     assert not descendants(bringup.pid)
     assert not [pid for pid in children if Path(f'/proc/{pid}').exists()]
-    stale = (fastdds_shm_files() - shm_before) - shm_files_in_use()
-    assert not stale, sorted(stale)
+    stale = {name for name in run_files if (Path('/dev/shm') / name).exists()}
+    stale -= shm_files_in_use()  # shared with processes still running (other runs)
+    assert not stale, (sorted(stale), {pid: (command, sorted(files & stale))
+                                       for pid, (command, files) in owners.items()
+                                       if files & stale}, rest)
     with BagReader(tmp_path / 'run.mcap') as reader:  # the recorder finished its bag
         assert reader.message_count > 0
 
