@@ -355,41 +355,45 @@ class World:
         s = self.state
         half = c.robot_half_size
         if robot_gives_way is None:
-            offset = s[BALL_X:BALL_Y + 1] - s[ROBOT_X:ROBOT_Y + 1]
-            dx, dy = offset
+            dx, dy = s[BALL_X:BALL_Y + 1] - s[ROBOT_X:ROBOT_Y + 1]
             # Broad phase against the square's circumscribed circle; most worlds stop here.
             reach = half * math.sqrt(2.0) + c.ball_radius
             hit = (dx * dx + dy * dy < reach * reach).nonzero()[0]
             if hit.size == 0:
                 return False
-            offset = offset[:, hit]
+            dx, dy = dx[hit], dy[hit]
         else:
             hit = robot_gives_way
-            offset = s[BALL_X:BALL_Y + 1, hit] - s[ROBOT_X:ROBOT_Y + 1, hit]
-        # (x, y) pairs as (2, k) rows; rotations as in step (a - b computed as a + (-b)).
-        turn = heading[:, hit]
-        local = offset * turn[0] + offset[::-1] * (turn[1] * -ROTATION_SIGNS)  # into the robot
-        gap = local - np.clip(local, -half, half)
-        g = np.sqrt(gap[0] * gap[0] + gap[1] * gap[1])
-        keep = (g < c.ball_radius).nonzero()[0]
+            dx = s[BALL_X, hit] - s[ROBOT_X, hit]
+            dy = s[BALL_Y, hit] - s[ROBOT_Y, hit]
+        # Row by row here: contacts are few at N = 1, and at N = 4096 (2, k) rows would
+        # need the sign multiplies of the rotation in step, more work for many contacts.
+        cy, sy = heading[0, hit], heading[1, hit]
+        lx = cy * dx + sy * dy
+        ly = cy * dy - sy * dx
+        gx = lx - np.clip(lx, -half, half)
+        gy = ly - np.clip(ly, -half, half)
+        g = np.sqrt(gx * gx + gy * gy)
+        touching = g < c.ball_radius
+        keep = touching.nonzero()[0]
         if keep.size == 0:
             return False
-        if keep.size < hit.size:
-            hit, g, local, gap, turn = hit[keep], g[keep], local[:, keep], gap[:, keep], turn[:, keep]
+        hit, lx, ly, gx, gy, g, cy, sy = (a[keep] for a in (hit, lx, ly, gx, gy, g, cy, sy))
         # Normal in the robot frame: from the nearest surface point, or, for a centre that
         # got inside the square, out through the face of least penetration.
         outside = g > 1e-12
-        through = np.empty(local.shape, dtype=bool)  # rows: through an x face, a y face
-        np.greater(np.abs(local[0]), np.abs(local[1]), out=through[0])
-        np.logical_not(through[0], out=through[1])
+        through_x = np.abs(lx) > np.abs(ly)
         safe_g = np.where(outside, g, 1.0)
-        side = np.where(local < 0, -1.0, 1.0)
-        normal = np.where(outside, gap / safe_g, np.where(through, side, 0.0))
-        surface = np.where(outside, local - gap, np.where(through, side * half, local))
-        new_lx, new_ly = surface + normal * c.ball_radius
-        spin = turn[1] * ROTATION_SIGNS
-        world_normal = normal * turn[0] + normal[::-1] * spin  # back to the field
-        cy, sy = turn
+        side_x = np.where(lx < 0, -1.0, 1.0)
+        side_y = np.where(ly < 0, -1.0, 1.0)
+        nx = np.where(outside, gx / safe_g, np.where(through_x, side_x, 0.0))
+        ny = np.where(outside, gy / safe_g, np.where(through_x, 0.0, side_y))
+        surface_x = np.where(outside, lx - gx, np.where(through_x, side_x * half, lx))
+        surface_y = np.where(outside, ly - gy, np.where(through_x, ly, side_y * half))
+        new_lx = surface_x + nx * c.ball_radius
+        new_ly = surface_y + ny * c.ball_radius
+        world_nx = cy * nx - sy * ny
+        world_ny = sy * nx + cy * ny
         ball_x = s[ROBOT_X, hit] + cy * new_lx - sy * new_ly
         ball_y = s[ROBOT_Y, hit] + sy * new_lx + cy * new_ly
         if robot_gives_way is None:
@@ -399,12 +403,16 @@ class World:
             s[ROBOT_X, hit] -= ball_x - s[BALL_X, hit]
             s[ROBOT_Y, hit] -= ball_y - s[BALL_Y, hit]
         # Velocity of the robot's surface point at the contact (v + w x r).
-        arm = surface * cy + surface[::-1] * spin
-        point_v = linear[hit] * turn + angular[hit] * (arm[::-1] * ROTATION_SIGNS)
-        velocity = s[BALL_VX:BALL_VY + 1, hit]
-        closing = (velocity - point_v) * world_normal
-        impulse = np.minimum(closing[0] + closing[1], 0.0) * (1.0 + c.robot_restitution)
-        s[BALL_VX:BALL_VY + 1, hit] = velocity - impulse * world_normal
+        rx = cy * surface_x - sy * surface_y
+        ry = sy * surface_x + cy * surface_y
+        w = angular[hit]
+        point_vx = linear[hit] * cy - w * ry
+        point_vy = linear[hit] * sy + w * rx
+        closing = ((s[BALL_VX, hit] - point_vx) * world_nx
+                   + (s[BALL_VY, hit] - point_vy) * world_ny)
+        impulse = np.minimum(closing, 0.0) * (1.0 + c.robot_restitution)
+        s[BALL_VX, hit] -= impulse * world_nx
+        s[BALL_VY, hit] -= impulse * world_ny
         return True
 
     def _bounce_ball(self) -> np.ndarray:

@@ -309,7 +309,7 @@ class ParameterNode(Node):
         self.add_post_set_parameters_callback(self._applied)
 
     def knows(self, name: str) -> bool:
-        """True for the node's own parameters and rclpy's (``use_sim_time``, ...)."""
+        """Tell whether ``name`` is one of the node's parameters or rclpy's (``use_sim_time``)."""
         return name in self.PARAMETERS or self.has_parameter(name)
 
     def unknown_reason(self, name: str) -> str:

@@ -42,11 +42,11 @@ from pulltoy_ros.core.agent import Agent, Mode
 from pulltoy_ros.core.args import LearnerArgs
 from pulltoy_ros.core.errors import ConfigError, QTableError
 from pulltoy_ros.core.qtable import load_table
-from pulltoy_ros.core.world import STATE_SIZE, WorldConfig
+from pulltoy_ros.core.world import WorldConfig
 from pulltoy_ros.nodes.base import (
     any_value, HeldPublisher, LATCHED_QOS, main_of, non_negative, non_negative_finite, one_of,
-    Param, ParameterNode, STREAM_QOS, WARN_PERIOD, world_config, world_config_reason,
-    steady_clock, world_parameters)
+    Param, ParameterNode, steady_clock, STREAM_QOS, WARN_PERIOD, world_config,
+    world_config_reason, world_parameters)
 from pulltoy_ros.nodes.messages import cdr_to_state, FIELD_FRAME
 from rclpy.callback_groups import ReentrantCallbackGroup
 from std_msgs.msg import Float64
@@ -254,7 +254,7 @@ class LearnerNode(ParameterNode):
             self.angle_pub.publish(Float64(data=result.angle))
 
     def _state(self) -> np.ndarray:
-        """The state of the odometry pair; ValueError if it cannot come from the sim."""
+        """Return the state of the odometry pair; ValueError if it cannot come from the sim."""
         reason = frame_reason(self.robot, 'robot/odom') or frame_reason(self.ball, 'ball/odom')
         if reason:
             raise ValueError(reason)

@@ -63,8 +63,9 @@ class PulltoyNode(ParameterNode):
         try:
             twist.linear.x, twist.angular.z = angle_to_twist(msg.data, **self.values)
         except ConfigError as error:
-            self.get_logger().warning(f'robot stopped: pulltoy/angle {msg.data!r} refused: {error}',
-                                      throttle_duration_sec=WARN_PERIOD)
+            self.get_logger().warning(
+                f'robot stopped: pulltoy/angle {msg.data!r} refused: {error}',
+                throttle_duration_sec=WARN_PERIOD)
         self.cmd_pub.publish(twist)
 
 

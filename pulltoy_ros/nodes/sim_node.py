@@ -21,7 +21,7 @@ from __future__ import annotations
 from geometry_msgs.msg import PoseStamped, Twist
 from nav_msgs.msg import Odometry
 import numpy as np
-from pulltoy_ros.core.control import limit_wheels, require_finite, twist_to_wheels
+from pulltoy_ros.core.control import require_finite, twist_to_wheels
 from pulltoy_ros.core.errors import ConfigError
 from pulltoy_ros.core.world import Placement, Scenario, World
 from pulltoy_ros.nodes.base import (
@@ -160,8 +160,8 @@ class SimNode(ParameterNode):
             self.get_logger().warning(
                 f'cmd_vel (linear.x {msg.linear.x!r}, angular.z {msg.angular.z!r}) asks for '
                 f'wheel speeds {wheels.tolist()} m/s, beyond max_wheel_speed '
-                f'{config.max_wheel_speed}: scaled down', throttle_duration_sec=WARN_PERIOD)
-            wheels = np.array(limit_wheels(*wheels, config.max_wheel_speed))
+                f'{config.max_wheel_speed}: the world scales them down (ratio kept)',
+                throttle_duration_sec=WARN_PERIOD)
         command = (float(wheels[0]), float(wheels[1]))
         self.command = command
         self.command_time = self.get_clock().now()

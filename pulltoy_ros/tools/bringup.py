@@ -230,7 +230,8 @@ def _drive(graph, options: GraphOptions, params: Path) -> GraphResult:
     return GraphResult(records, wall, discovery, sum(r['steps'] for r in records))
 
 
-def run_main_job(out: str | os.PathLike = 'out/main', episodes: int = 100) -> GraphResult:
+def run_main_job(out: str | os.PathLike = 'out/main', episodes: int = 100,
+                 bag: str = '') -> GraphResult:
     """
     Run the README's main-job part: a short lockstep ``ball_to_goal`` learning run.
 
@@ -242,7 +243,7 @@ def run_main_job(out: str | os.PathLike = 'out/main', episodes: int = 100) -> Gr
     table = out / 'graph_ball_to_goal.npz'
     table.unlink(missing_ok=True)  # a fresh, reproducible run rather than a resumed one
     options = GraphOptions(task='ball_to_goal', episodes=episodes, isolated=True,
-                           table=str(table), workdir=str(out / 'graph'))
+                           table=str(table), workdir=str(out / 'graph'), bag=bag)
     result = run_graph(options)
     summary = {'success_rate': result.success_rate, 'steps': result.steps, 'wall_s': result.wall,
                'steps_per_s': result.steps_per_second, 'first_step_s': result.discovery}

@@ -31,7 +31,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def main(args: argparse.Namespace) -> int:
     from pulltoy_ros.bag.analysis import analyze_bag
     from pulltoy_ros.bag.report import write_report
-    from pulltoy_ros.tools.bringup import GraphOptions, run_graph
+    from pulltoy_ros.tools.bringup import run_main_job
     from pulltoy_ros.tools.experiments import run_controller_experiments
     from pulltoy_ros.tools.learn_report import run_learning_report
 
@@ -49,9 +49,7 @@ def main(args: argparse.Namespace) -> int:
 
     print(f'[3/4] node graph: lockstep ball_to_goal, {args.episodes} episodes, recorded')
     bag = args.bags / f'main_{time.strftime("%Y%m%d_%H%M%S")}.mcap'
-    graph = run_graph(GraphOptions(task='ball_to_goal', episodes=args.episodes, isolated=True,
-                                   record=True, bag=str(bag), workdir=str(out / 'graph')))
-    print(f'      {graph.summary()}')
+    graph = run_main_job(out / 'graph', args.episodes, str(bag))
 
     print(f'[4/4] analysis of {bag}')
     write_report([analyze_bag(bag)], [], out / 'analysis', [bag])
@@ -64,7 +62,8 @@ def main(args: argparse.Namespace) -> int:
         'the Fig 1.2 cells.',
         f'- [learning/report.md](learning/report.md): '
         f'{learning["wall_seconds"]:.0f} s of training runs.',
-        f'- node graph: {graph.summary()}; bag `{bag}`.',
+        f'- node graph ([graph/graph_result.json](graph/graph_result.json)): '
+        f'{graph.summary()}; bag `{bag}`.',
         '- [analysis/report.md](analysis/report.md): the report read back from that bag.', '']
     (out / 'summary.md').write_text('\n'.join(lines))
     print(f'summary: {out / "summary.md"}')

@@ -14,6 +14,7 @@ from pathlib import Path
 import pickle
 import re
 
+from faultkit import full_log, snapshot, wait_for_exit
 import numpy as np
 from pulltoy_ros.bag.reader import BagReader
 from pulltoy_ros.bag.trajectory import Episode, write_trajectory
@@ -23,8 +24,6 @@ from pulltoy_ros.core.control import pulltoy
 from pulltoy_ros.core.world import BALL_X, BALL_Y, World, WorldConfig
 from pulltoy_ros.tools import cli
 import pytest
-
-from faultkit import full_log, snapshot, wait_for_exit
 
 ARGS = LearnerArgs(task='ball', init='zero')
 
@@ -235,8 +234,8 @@ def test_recover_refuses_what_is_not_mcap_and_writes_nothing(tmp_path, capsys, k
     assert sorted(p.name for p in tmp_path.iterdir()) == ['run.mcap']
 
 
-def test_recover_of_a_truncated_bag_writes_a_new_readable_bag_and_keeps_the_input(tmp_path,
-                                                                                 capsys):
+def test_recover_of_a_truncated_bag_writes_a_new_readable_bag_and_keeps_the_input(
+        tmp_path, capsys):
     path = bad_bag('truncated', tmp_path / 'run.mcap')
     before = snapshot(path)
     assert cli.main(['recover', str(path)]) == 0

@@ -12,6 +12,7 @@ import math
 import re
 import sys
 
+from faultkit import full_log, wait_for_log
 from geometry_msgs.msg import PoseStamped, Twist
 from nav_msgs.msg import Odometry
 import numpy as np
@@ -20,8 +21,6 @@ from pulltoy_ros.nodes.base import LATCHED_QOS
 from pulltoy_ros.nodes.messages import goal_pose, state_to_odometry
 import pytest
 from std_msgs.msg import Float64
-
-from faultkit import full_log, wait_for_log
 
 pytestmark = pytest.mark.ros
 CONFIG = WorldConfig()
@@ -35,8 +34,8 @@ BIGGEST = sys.float_info.max
 @pytest.mark.parametrize('angle, reason', [
     (math.nan, 'must be finite'), (math.inf, 'beyond'), (-math.inf, 'beyond'),
     (HUGE, 'beyond'), (-7.0, 'beyond')], ids=['nan', 'inf', '-inf', 'huge', 'beyond_2pi'])
-def test_pulltoy_node_stops_the_robot_on_a_bad_angle_and_keeps_driving(ros_graph, angle,
-                                                                         reason):
+def test_pulltoy_node_stops_the_robot_on_a_bad_angle_and_keeps_driving(
+        ros_graph, angle, reason):
     node = ros_graph.start('pulltoy_node')
     twists = ros_graph.collect('cmd_vel', Twist)
     ros_graph.publish('pulltoy/angle', Float64(data=angle))
@@ -78,8 +77,8 @@ def wheel_speeds(msg: Odometry) -> tuple[float, float]:
     (0.0, math.inf, 'cmd_vel ignored, robot stopped: angular velocity must be finite'),
     (BIGGEST, BIGGEST, 'cmd_vel ignored, robot stopped: wheel speeds must be finite'),
 ], ids=['nan', 'inf', 'overflowing'])
-def test_sim_steps_with_the_robot_stopped_on_a_non_finite_command(lockstep_sim, linear,
-                                                                   angular, log):
+def test_sim_steps_with_the_robot_stopped_on_a_non_finite_command(
+        lockstep_sim, linear, angular, log):
     graph, sim, robot = lockstep_sim
     graph.publish('cmd_vel', twist(linear, angular))
     assert wheel_speeds(robot.wait_for(2)[1]) == (0.0, 0.0)

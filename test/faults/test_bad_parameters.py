@@ -1,6 +1,8 @@
 """
-Parameters of the wrong type, out of range or unknown: refused with a reason, remotely
-(the on-set callback's SetParametersResult) and at start-up (exit code 2 and a log line).
+Parameters of the wrong type, out of range or unknown are refused with a reason.
+
+Remotely: the on-set callback's SetParametersResult says why. At start-up: exit code 2
+and a ``refused to start: ...`` log line.
 """
 
 from __future__ import annotations
@@ -8,9 +10,8 @@ from __future__ import annotations
 import math
 import re
 
-import pytest
-
 from faultkit import full_log, wait_for_exit
+import pytest
 
 pytestmark = pytest.mark.ros
 
@@ -30,7 +31,7 @@ REMOTE_CASES = {
         ('rate', -1.0, 'rate must be > 0'),
         ('max_wheel_speed', math.inf, 'max_wheel_speed must be finite'),
         ('cmd_timeout', -1.0, 'cmd_timeout must be >= 0'),
-        ('scenario', 'moon', "scenario must be one of random, given, moving_ball, defense"),
+        ('scenario', 'moon', 'scenario must be one of random, given, moving_ball, defense'),
         ('placement', [math.nan] * 7, 'placement must be finite'),
         ('placement', [0.0] * 3, 'placement needs 7 values, got 3'),
         ('lockstep', 1, 'lockstep must be a bool'),
@@ -79,8 +80,7 @@ def test_remote_bad_values_are_refused_with_a_reason_and_change_nothing(ros_grap
     ('learner_node', {'mode': 'eval'}, r"mode eval needs an existing table file, got ''"),
 ], ids=['negative_speed', 'int_speed', 'method', 'scenario', 'rate', 'unknown_name', 'task',
         'action_set', 'eval_without_table'])
-def test_bad_start_up_value_stops_the_node_with_a_clear_message(ros_graph, node, params,
-                                                                  reason):
+def test_bad_start_up_value_stops_the_node_with_a_clear_message(ros_graph, node, params, reason):
     process = ros_graph.start(node, params=params, wait=False)
     assert wait_for_exit(process) == 2
     log = full_log(process)

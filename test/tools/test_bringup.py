@@ -9,6 +9,7 @@ import subprocess
 import sys
 import time
 
+from mcap.reader import make_reader
 from pulltoy_ros.tools.bringup import GraphOptions, run_graph
 
 
@@ -36,15 +37,17 @@ def alive(pid: int) -> bool:
 
 def test_run_graph_reports_every_episode_of_a_lockstep_run(tmp_path):
     result = run_graph(GraphOptions(task='ball', episodes=5, isolated=True, progress=False,
-                                    workdir=str(tmp_path)))
+                                    record=False, workdir=str(tmp_path)))
     assert [e['episode'] for e in result.episodes] == [0, 1, 2, 3, 4]
     assert result.steps == sum(e['steps'] for e in result.episodes) > 0
     assert 'episodes, success' in result.summary()
 
 
-def test_sigterm_stops_every_child_of_the_bring_up(tmp_path):
+def test_sigterm_stops_every_child_of_the_bring_up_and_finishes_its_bag(tmp_path):
+    bag = tmp_path / 'run.mcap'
     command = [str(Path(sys.executable).parent / 'pulltoy'), 'graph', '--task', 'ball',
-               '--episodes', '100000', '--isolated', '--workdir', str(tmp_path)]
+               '--episodes', '100000', '--isolated', '--workdir', str(tmp_path),
+               '--bag', str(bag)]
     bringup = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                text=True)
     try:
@@ -52,13 +55,16 @@ def test_sigterm_stops_every_child_of_the_bring_up(tmp_path):
             if 'ball 3 processes' in line:
                 break
         nodes = children_of(bringup.pid)
-        assert len(nodes) == 3, nodes
+        assert len(nodes) == 4, nodes  # sim, pulltoy, learner, recorder
         bringup.send_signal(signal.SIGTERM)
         assert bringup.wait(timeout=20) == 130
         deadline = time.monotonic() + 5
         while any(alive(pid) for pid in nodes) and time.monotonic() < deadline:
             time.sleep(0.05)
         assert not any(alive(pid) for pid in nodes)
+        with bag.open('rb') as stream:
+            summary = make_reader(stream).get_summary()
+        assert summary is not None and summary.statistics.message_count > 0
     finally:
         if bringup.poll() is None:
             bringup.kill()
