@@ -191,7 +191,9 @@ def _drive(graph, options: GraphOptions, params: Path) -> GraphResult:
     reward_sub = graph.node.create_subscription(Float64, 'learner/reward', on_reward, 10)
     if options.record:
         bag = options.bag or str(Path('bags') / time.strftime('graph_%Y%m%d_%H%M%S'))
-        graph.start('recorder_node', params={'output': bag}, params_file=params)
+        label = f'experiment=graph;controller=pulltoy;task={options.task};mode={options.mode}'
+        graph.start('recorder_node', params={'output': bag, 'metadata': label},
+                    params_file=params)
     if options.composed:
         graph.start(COMPOSED_MODULE, params_file=params, wait=False)
     else:

@@ -1,11 +1,12 @@
 """
 ``pulltoy main``: the README's main job, every part of the project end to end.
 
-1. the paper's controller experiments (Fig 1.1b, Fig 1.2, hardware transfer);
+1. the paper's controller experiments (Fig 1.1b, Fig 1.2, hardware transfer), with the
+   runs of Fig 1.1b and Fig 1.2 also written as bags to ``bags/``;
 2. a short training of every task and action set, with the learning report (Fig 1.4, 1.5);
 3. a lockstep ``ball_to_goal`` learning run of the 3-process node graph, recorded to
    ``bags/``;
-4. the analysis of that bag.
+4. the analysis of those bags, which redraws the paper's figures from them.
 
 Each part writes its own report under ``--out``; ``summary.md`` there links them.
 """
@@ -32,7 +33,8 @@ def main(args: argparse.Namespace) -> int:
     from pulltoy_ros.bag.analysis import analyze_bag
     from pulltoy_ros.bag.report import write_report
     from pulltoy_ros.tools.bringup import run_main_job
-    from pulltoy_ros.tools.experiments import run_controller_experiments
+    from pulltoy_ros.tools.experiment_bags import write_compare_bag, write_moving_ball_bag
+    from pulltoy_ros.tools.experiments import grid, run_controller_experiments
     from pulltoy_ros.tools.learn_report import run_learning_report
 
     out = args.out
@@ -43,16 +45,20 @@ def main(args: argparse.Namespace) -> int:
     print('[1/4] controller experiments (Fig 1.1b, Fig 1.2, hardware transfer)')
     controllers = run_controller_experiments(out / 'controllers')
     compare = controllers['compare']
+    stamp = time.strftime('%Y%m%d_%H%M%S')
+    experiment_bags = [write_moving_ball_bag(args.bags / f'fig1_1b_{stamp}.mcap'),
+                       write_compare_bag(args.bags / f'fig1_2_{stamp}.mcap', *grid())]
 
     print('[2/4] learning experiments (quick budget unless --full)')
     learning = run_learning_report(out / 'learning', quick=not args.full)
 
     print(f'[3/4] node graph: lockstep ball_to_goal, {args.episodes} episodes, recorded')
-    bag = args.bags / f'main_{time.strftime("%Y%m%d_%H%M%S")}.mcap'
+    bag = args.bags / f'main_{stamp}.mcap'
     graph = run_main_job(out / 'graph', args.episodes, str(bag))
 
-    print(f'[4/4] analysis of {bag}')
-    write_report([analyze_bag(bag)], [], out / 'analysis', [bag])
+    bags = [*experiment_bags, bag]
+    print(f'[4/4] analysis of {", ".join(map(str, bags))}')
+    write_report([analyze_bag(path) for path in bags], [], out / 'analysis', bags)
 
     lines = [
         '# pulltoy main', '',
@@ -64,7 +70,9 @@ def main(args: argparse.Namespace) -> int:
         f'{learning["wall_seconds"]:.0f} s of training runs.',
         f'- node graph ([graph/graph_result.json](graph/graph_result.json)): '
         f'{graph.summary()}; bag `{bag}`.',
-        '- [analysis/report.md](analysis/report.md): the report read back from that bag.', '']
+        '- [analysis/report.md](analysis/report.md): the report read back from the bags '
+        f'({", ".join(f"`{path}`" for path in bags)}), with Fig 1.1(b) and Fig 1.2 redrawn '
+        'from them.', '']
     (out / 'summary.md').write_text('\n'.join(lines))
     print(f'summary: {out / "summary.md"}')
     return 0

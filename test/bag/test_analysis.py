@@ -8,10 +8,10 @@ import numpy as np
 from pulltoy_ros.bag.analysis import analyze_bag
 from pulltoy_ros.bag.report import write_report
 from pulltoy_ros.bag.trajectory import Episode, write_trajectory
-from pulltoy_ros.core.chase import run_until_catch
 from pulltoy_ros.core.world import Scenario, World, WorldConfig
 from pulltoy_ros.tools import experiments
 from pulltoy_ros.tools.cli import main as cli
+from pulltoy_ros.tools.experiment_bags import write_compare_bag, write_moving_ball_bag
 import pytest
 
 
@@ -44,21 +44,7 @@ def test_a_still_episode_counts_its_steps(tmp_path):
 
 def moving_ball_bag(tmp_path):
     """Run the Fig 1.1(b) experiment in-process and write its trajectories as one bag."""
-    config = WorldConfig()
-    reference = experiments.moving_ball(config=config)
-    episodes = []
-    for name, law, gain in (('pulltoy', 'pulltoy', experiments.PULLTOY_GAIN),
-                            ('thruster', 'thruster', experiments.THRUSTER_GAIN)):
-        world = World(config)
-        world.reset(np.random.default_rng(0), Scenario.GIVEN,
-                    placement=experiments.MOVING_BALL_START)
-        chase = run_until_catch(world, experiments.law_controller(
-            law, config.max_wheel_speed, gain), experiments.TIME_LIMIT, record=True)
-        episodes.append(Episode(chase.trajectory[:, :, 0], info={
-            'controller': name, 'gain': gain, 'success': not np.isnan(chase.catch_time[0])}))
-    path = write_trajectory(tmp_path / 'fig1_1b.mcap', episodes, config,
-                            {'experiment': 'fig1_1b'})
-    return path, reference
+    return write_moving_ball_bag(tmp_path / 'fig1_1b.mcap'), experiments.moving_ball()
 
 
 def test_moving_ball_bag_gives_the_in_process_catch_times(tmp_path):
@@ -70,19 +56,7 @@ def test_moving_ball_bag_gives_the_in_process_catch_times(tmp_path):
 
 
 def fig1_2_bag(tmp_path, angles, distances):
-    config = WorldConfig()
-    episodes = []
-    for law, gain in (('pulltoy', experiments.PULLTOY_GAIN),
-                      ('thruster', experiments.THRUSTER_GAIN)):
-        world = experiments.grid_world(config, angles, distances)
-        chase = run_until_catch(world, experiments.law_controller(
-            law, config.max_wheel_speed, gain), 3.0, record=True)
-        cells = [(a, d) for a in angles for d in distances]
-        for index, (angle, distance) in enumerate(cells):
-            episodes.append(Episode(chase.trajectory[:, :, index], info={
-                'controller': law, 'cell_angle': angle, 'cell_distance': distance}))
-    return write_trajectory(tmp_path / 'fig1_2.mcap', episodes, config,
-                            {'experiment': 'fig1_2'})
+    return write_compare_bag(tmp_path / 'fig1_2.mcap', angles, distances, 3.0)
 
 
 def test_fig1_2_time_differences_match_the_in_process_grid(tmp_path):

@@ -1,0 +1,52 @@
+"""
+The controller experiments written as bags, so that ``pulltoy analyze`` redraws their figures.
+
+Each bag holds the graph's topics (``robot/odom``, ``ball/odom``, ...) of every run, one
+``learner/episode`` per run labelled with its controller (and cell), and the ``pulltoy``
+metadata record naming the experiment (see docs/bags.md).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+from pulltoy_ros.bag.trajectory import Episode, write_trajectory
+from pulltoy_ros.core.chase import run_until_catch
+from pulltoy_ros.core.world import Scenario, World, WorldConfig
+from pulltoy_ros.tools import experiments
+
+LAWS = (('pulltoy', experiments.PULLTOY_GAIN), ('thruster', experiments.THRUSTER_GAIN))
+
+
+def write_moving_ball_bag(path: str | os.PathLike, config: WorldConfig | None = None) -> Path:
+    """Fig 1.1(b): both laws from ``experiments.MOVING_BALL_START``, one episode each."""
+    config = config or WorldConfig()
+    episodes = []
+    for law, gain in LAWS:
+        world = World(config)
+        world.reset(np.random.default_rng(0), Scenario.GIVEN,
+                    placement=experiments.MOVING_BALL_START)
+        chase = run_until_catch(world, experiments.law_controller(
+            law, config.max_wheel_speed, gain), experiments.TIME_LIMIT, record=True)
+        episodes.append(Episode(chase.trajectory[:, :, 0], info={
+            'controller': law, 'gain': gain, 'success': not np.isnan(chase.catch_time[0])}))
+    return write_trajectory(path, episodes, config, {'experiment': 'fig1_1b'})
+
+
+def write_compare_bag(path: str | os.PathLike, angles_deg, distances_m,
+                      time_limit: float = experiments.TIME_LIMIT,
+                      config: WorldConfig | None = None) -> Path:
+    """Fig 1.2: both laws over the angle x distance grid, one episode per law and cell."""
+    config = config or WorldConfig()
+    cells = [(a, d) for a in angles_deg for d in distances_m]
+    episodes = []
+    for law, gain in LAWS:
+        world = experiments.grid_world(config, angles_deg, distances_m)
+        chase = run_until_catch(world, experiments.law_controller(
+            law, config.max_wheel_speed, gain), time_limit, record=True)
+        for index, (angle, distance) in enumerate(cells):
+            episodes.append(Episode(chase.trajectory[:, :, index], info={
+                'controller': law, 'cell_angle': angle, 'cell_distance': distance}))
+    return write_trajectory(path, episodes, config, {'experiment': 'fig1_2'})
