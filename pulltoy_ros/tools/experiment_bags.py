@@ -10,10 +10,12 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from pulltoy_ros.bag.trajectory import Episode, write_trajectory
 from pulltoy_ros.core.chase import run_until_catch
+from pulltoy_ros.core.episodes import Play
 from pulltoy_ros.core.world import Scenario, World, WorldConfig
 from pulltoy_ros.tools import experiments
 
@@ -50,3 +52,36 @@ def write_compare_bag(path: str | os.PathLike, angles_deg, distances_m,
             episodes.append(Episode(chase.trajectory[:, :, index], info={
                 'controller': law, 'cell_angle': angle, 'cell_distance': distance}))
     return write_trajectory(path, episodes, config, {'experiment': 'fig1_2'})
+
+
+def play_episodes(run: Play, **info: Any) -> list[Episode]:
+    """One bag Episode per world of a recorded :func:`~pulltoy_ros.core.episodes.play`."""
+    episodes = []
+    for world, steps in enumerate(run.episodes.steps):
+        episodes.append(Episode(run.states[:steps + 1, :, world],
+                                rewards=run.reward[:steps, world],
+                                info={**info, 'episode': world,
+                                      'return': float(run.episodes.returns[world]),
+                                      'steps': int(steps),
+                                      'success': bool(run.episodes.success[world])}))
+    return episodes
+
+
+def write_learning_bags(directory: str | os.PathLike, stamp: str, config: WorldConfig,
+                        trajectories: dict[str, Play],
+                        strategies: dict[str, tuple[Play, Play]]) -> list[Path]:
+    """
+    Fig 1.4 and Fig 1.5 as bags: learned ``ball_to_goal`` runs per action set, and the
+    learned vs Pulltoy offense and defense runs (the learning report's trajectory runs).
+    """
+    directory = Path(directory)
+    fig1_4 = [episode for actions, run in trajectories.items()
+              for episode in play_episodes(run, controller='qlearning', action_set=actions)]
+    paths = [write_trajectory(directory / f'fig1_4_{stamp}.mcap', fig1_4, config,
+                              {'experiment': 'fig1_4', 'task': 'ball_to_goal'})]
+    for task, (learned, pulltoy) in strategies.items():
+        episodes = (play_episodes(learned, controller='qlearning', action_set='uneven')
+                    + play_episodes(pulltoy, controller='pulltoy'))
+        paths.append(write_trajectory(directory / f'fig1_5_{task}_{stamp}.mcap', episodes,
+                                      config, {'experiment': f'fig1_5_{task}', 'task': task}))
+    return paths

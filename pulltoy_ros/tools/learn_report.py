@@ -311,9 +311,14 @@ def markdown(report: dict) -> str:
     return '\n'.join(lines)
 
 
-def run_learning_report(out: str | Path, quick: bool = False,
-                        budget: Budget | None = None) -> dict[str, Any]:
-    """Run every experiment, write report.md, report.json and PNGs to ``out``."""
+def run_learning_report(out: str | Path, quick: bool = False, budget: Budget | None = None,
+                        bags: str | Path | None = None) -> dict[str, Any]:
+    """
+    Run every experiment, write report.md, report.json and PNGs to ``out``.
+
+    With ``bags``, the trajectory runs of Fig 1.4 and Fig 1.5 are also written there as
+    bags, for ``pulltoy analyze``.
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     budget = budget or Budget.make(quick)
@@ -335,7 +340,12 @@ def run_learning_report(out: str | Path, quick: bool = False,
         (task, [(criteria_runs[task][0], 'tab:orange', 'learned (uneven)'),
                 (criteria_runs[task][1], 'tab:blue', 'Pulltoy')])
         for task in ('offense', 'defense')], config)
-    report = {'quick': quick, 'budget': dataclasses.asdict(budget), 'thresholds': THRESHOLDS,
+    written = []
+    if bags is not None:
+        from pulltoy_ros.tools.experiment_bags import write_learning_bags
+        written = write_learning_bags(bags, time.strftime('%Y%m%d_%H%M%S'), config,
+                                      smooth_runs, criteria_runs)
+    report = {'quick': quick, 'bags': [str(path) for path in written], 'budget': dataclasses.asdict(budget), 'thresholds': THRESHOLDS,
               'convergence': results, 'smoothness': smooth, 'criteria': criteria_numbers,
               'velocity': velocity, 'wall_seconds': time.perf_counter() - began}
     write_text(out / 'report.json', json.dumps(report, indent=1, default=json_default))

@@ -3,7 +3,8 @@
 
 1. the paper's controller experiments (Fig 1.1b, Fig 1.2, hardware transfer), with the
    runs of Fig 1.1b and Fig 1.2 also written as bags to ``bags/``;
-2. a short training of every task and action set, with the learning report (Fig 1.4, 1.5);
+2. a short training of every task and action set, with the learning report (Fig 1.4, 1.5),
+   its trajectory runs also written as bags;
 3. a lockstep ``ball_to_goal`` learning run of the 3-process node graph, recorded to
    ``bags/``;
 4. the analysis of those bags, which redraws the paper's figures from them.
@@ -50,7 +51,8 @@ def main(args: argparse.Namespace) -> int:
                        write_compare_bag(args.bags / f'fig1_2_{stamp}.mcap', *grid())]
 
     print('[2/4] learning experiments (quick budget unless --full)')
-    learning = run_learning_report(out / 'learning', quick=not args.full)
+    learning = run_learning_report(out / 'learning', quick=not args.full, bags=args.bags)
+    experiment_bags += [Path(path) for path in learning['bags']]
 
     print(f'[3/4] node graph: lockstep ball_to_goal, {args.episodes} episodes, recorded')
     bag = args.bags / f'main_{stamp}.mcap'
@@ -71,7 +73,7 @@ def main(args: argparse.Namespace) -> int:
         f'- node graph ([graph/graph_result.json](graph/graph_result.json)): '
         f'{graph.summary()}; bag `{bag}`.',
         '- [analysis/report.md](analysis/report.md): the report read back from the bags '
-        f'({", ".join(f"`{path}`" for path in bags)}), with Fig 1.1(b) and Fig 1.2 redrawn '
+        f'({", ".join(f"`{path}`" for path in bags)}), with the paper figures redrawn '
         'from them.', '']
     (out / 'summary.md').write_text('\n'.join(lines))
     print(f'summary: {out / "summary.md"}')
