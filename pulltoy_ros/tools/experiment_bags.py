@@ -71,8 +71,10 @@ def write_learning_bags(directory: str | os.PathLike, stamp: str, config: WorldC
                         trajectories: dict[str, Play],
                         strategies: dict[str, tuple[Play, Play]]) -> list[Path]:
     """
-    Fig 1.4 and Fig 1.5 as bags: learned ``ball_to_goal`` runs per action set, and the
-    learned vs Pulltoy offense and defense runs (the learning report's trajectory runs).
+    Write Fig 1.4 and Fig 1.5 as bags; return their paths.
+
+    Fig 1.4: the learned ``ball_to_goal`` runs per action set; Fig 1.5: the learned and the
+    Pulltoy offense and defense runs (the learning report's trajectory runs).
     """
     directory = Path(directory)
     fig1_4 = [episode for actions, run in trajectories.items()

@@ -345,7 +345,8 @@ def run_learning_report(out: str | Path, quick: bool = False, budget: Budget | N
         from pulltoy_ros.tools.experiment_bags import write_learning_bags
         written = write_learning_bags(bags, time.strftime('%Y%m%d_%H%M%S'), config,
                                       smooth_runs, criteria_runs)
-    report = {'quick': quick, 'bags': [str(path) for path in written], 'budget': dataclasses.asdict(budget), 'thresholds': THRESHOLDS,
+    report = {'quick': quick, 'bags': [str(path) for path in written],
+              'budget': dataclasses.asdict(budget), 'thresholds': THRESHOLDS,
               'convergence': results, 'smoothness': smooth, 'criteria': criteria_numbers,
               'velocity': velocity, 'wall_seconds': time.perf_counter() - began}
     write_text(out / 'report.json', json.dumps(report, indent=1, default=json_default))
