@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from pulltoy_ros.core.errors import ConfigError
+from pulltoy_ros.core.errors import parse_choice
 from pulltoy_ros.core.geometry import wrap_angle
 
 
@@ -38,11 +38,7 @@ class ActionKind(enum.Enum):
 
     @classmethod
     def parse(cls, name: str) -> ActionKind:
-        try:
-            return cls(name)
-        except ValueError:
-            choices = ', '.join(k.value for k in cls)
-            raise ConfigError(f'unknown action set {name!r}; choose one of {choices}') from None
+        return parse_choice(cls, name, 'action set')
 
 
 UNEVEN_OFFSETS_DEG = (0.0, 10.0, -10.0, 30.0, -30.0, 75.0, -75.0, 180.0)

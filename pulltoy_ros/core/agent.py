@@ -36,7 +36,7 @@ import numpy as np
 from pulltoy_ros.core.args import LearnerArgs
 from pulltoy_ros.core.control import require_finite
 from pulltoy_ros.core.episodes import EpisodeTracker, Problem
-from pulltoy_ros.core.errors import ConfigError
+from pulltoy_ros.core.errors import ConfigError, parse_choice
 from pulltoy_ros.core.qlearning import generators, HeldActions, initial_table
 from pulltoy_ros.core.qtable import load_table, save_table
 from pulltoy_ros.core.world import STATE_SIZE, WorldConfig
@@ -51,11 +51,7 @@ class Mode(enum.Enum):
 
     @classmethod
     def parse(cls, name: str) -> Mode:
-        try:
-            return cls(name)
-        except ValueError:
-            choices = ', '.join(m.value for m in cls)
-            raise ConfigError(f'unknown mode {name!r}; choose one of {choices}') from None
+        return parse_choice(cls, name, 'mode')
 
 
 class StepResult(NamedTuple):

@@ -13,7 +13,7 @@ import math
 
 from pulltoy_ros.core.actions import ActionKind
 from pulltoy_ros.core.discretize import check_edges
-from pulltoy_ros.core.errors import ConfigError
+from pulltoy_ros.core.errors import ConfigError, parse_choice
 from pulltoy_ros.core.tasks import Task
 from pulltoy_ros.core.world import Scenario
 
@@ -31,11 +31,7 @@ class Init(enum.Enum):
 
     @classmethod
     def parse(cls, name: str) -> Init:
-        try:
-            return cls(name)
-        except ValueError:
-            choices = ', '.join(i.value for i in cls)
-            raise ConfigError(f'unknown init {name!r}; choose one of {choices}') from None
+        return parse_choice(cls, name, 'init')
 
 
 @dataclasses.dataclass(frozen=True)

@@ -38,7 +38,7 @@ import math
 import numpy as np
 
 from pulltoy_ros.core.discretize import Observation
-from pulltoy_ros.core.errors import ConfigError
+from pulltoy_ros.core.errors import ConfigError, parse_choice
 from pulltoy_ros.core.world import BALL_X, BALL_Y, ROBOT_X, ROBOT_Y, Scenario, WorldConfig
 
 CRITERION_ANGLE = math.radians(30.0)
@@ -54,11 +54,7 @@ class Task(enum.Enum):
 
     @classmethod
     def parse(cls, name: str) -> Task:
-        try:
-            return cls(name)
-        except ValueError:
-            choices = ', '.join(t.value for t in cls)
-            raise ConfigError(f'unknown task {name!r}; choose one of {choices}') from None
+        return parse_choice(cls, name, 'task')
 
     @property
     def scenario(self) -> Scenario:

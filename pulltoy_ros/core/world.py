@@ -59,7 +59,7 @@ from typing import NamedTuple
 import numpy as np
 
 from pulltoy_ros.core.control import limit_wheels, require_finite
-from pulltoy_ros.core.errors import ConfigError
+from pulltoy_ros.core.errors import ConfigError, parse_choice
 from pulltoy_ros.core.geometry import bearing, front_point, wrap_angle
 
 ROBOT_X, ROBOT_Y, ROBOT_YAW, V_RIGHT, V_LEFT, BALL_X, BALL_Y, BALL_VX, BALL_VY = range(9)
@@ -140,11 +140,7 @@ class Scenario(enum.Enum):
 
     @classmethod
     def parse(cls, name: str) -> Scenario:
-        try:
-            return cls(name)
-        except ValueError:
-            choices = ', '.join(s.value for s in cls)
-            raise ConfigError(f'unknown scenario {name!r}; choose one of {choices}') from None
+        return parse_choice(cls, name, 'scenario')
 
 
 class Placement(NamedTuple):
