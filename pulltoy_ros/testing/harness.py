@@ -18,6 +18,7 @@ import fcntl
 import math
 import os
 from pathlib import Path
+import re
 import shutil
 import signal
 import subprocess
@@ -129,6 +130,64 @@ def clean_shared_memory() -> None:
         return
     subprocess.run(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                    check=False, timeout=30)
+
+
+SHM_DIR = Path('/dev/shm')
+FASTDDS_SHM = re.compile(r'^(sem\.)?(fastrtps|fast_datasharing|fastdds)')
+# Ports below 7400 (the RTPS base of domain 0) are shared by every domain on the machine.
+SHARED_PORT = re.compile(r'^(sem\.)?fastrtps_port7[0-3]\d\d(_el|_mutex)?$')
+PORT_FILE = re.compile(r'^(sem\.)?fastrtps_port(\d+)(_el|_mutex)?$')
+
+
+def shm_files_in_use(pids: set[int] | None = None) -> set[str]:
+    """
+    Fast DDS files in /dev/shm that ``pids`` (default: any process) have open or mapped.
+
+    The ports every domain shares (below 7400) are left out: they outlive any one run.
+    """
+    used: set[str] = set()
+    for entry in Path('/proc').iterdir():
+        if not entry.name.isdigit() or (pids is not None and int(entry.name) not in pids):
+            continue
+        try:
+            for fd in (entry / 'fd').iterdir():
+                target = os.readlink(fd)
+                if target.startswith(f'{SHM_DIR}/'):
+                    used.add(target[len(f'{SHM_DIR}/'):].split(' ')[0])
+            for line in (entry / 'maps').read_text().splitlines():
+                if f'{SHM_DIR}/' in line:
+                    used.add(line.split(f'{SHM_DIR}/', 1)[1].split(' ')[0])
+        except OSError:
+            continue
+    return {name for name in used if FASTDDS_SHM.match(name) and not SHARED_PORT.match(name)}
+
+
+def remove_orphaned_ports(domain_id: int) -> list[str]:
+    """
+    Remove the domain's Fast DDS port files that no process uses and whose lock is gone.
+
+    When peers shut down at the same moment, a port can outlive every participant without
+    its ``_el`` lock file; ``fastdds shm clean`` goes by that lock and leaves such a port.
+    Only ports of ``domain_id`` (7400 + 250 d to 7649 + 250 d) are looked at.
+    """
+    low = 7400 + 250 * domain_id
+    ports: dict[int, list[Path]] = {}
+    for path in SHM_DIR.glob('*fastrtps_port*'):
+        match = PORT_FILE.match(path.name)
+        if match and low <= int(match[2]) < low + 250:
+            ports.setdefault(int(match[2]), []).append(path)
+    if not ports:
+        return []
+    in_use = shm_files_in_use()
+    removed = []
+    for files in ports.values():
+        names = {path.name for path in files}
+        if names & in_use or any(name.endswith('_el') for name in names):
+            continue
+        for path in files:
+            path.unlink(missing_ok=True)
+            removed.append(path.name)
+    return removed
 
 
 # -- processes --------------------------------------------------------------------------
@@ -325,6 +384,7 @@ class RosGraph:
             self.node.destroy_node()
             self.node = None
             rclpy.try_shutdown(context=self.context)
+        remove_orphaned_ports(self.domain_id)
         if self._env_guard is not None:
             self._env_guard.__exit__(None, None, None)
             self._env_guard = None

@@ -8,10 +8,7 @@ import re
 import signal
 
 from pulltoy_ros.testing import clean_shared_memory, NodeProcess, RosGraph
-
-FASTDDS_SHM = re.compile(r'^(sem\.)?(fastrtps|fast_datasharing|fastdds)')
-# Ports below 7400 (the RTPS base of domain 0) are shared by every domain on the machine.
-SHARED_PORT = re.compile(r'^(sem\.)?fastrtps_port7[0-3]\d\d(_el|_mutex)?$')
+from pulltoy_ros.testing.harness import shm_files_in_use  # noqa: F401 (used by the tests)
 
 
 def full_log(process: NodeProcess) -> str:
@@ -73,26 +70,3 @@ def descendants(pid: int) -> set[int]:
         frontier = {child for child, parent in parents.items() if parent in frontier} - found
         found |= frontier
     return found
-
-
-def shm_files_in_use(pids: set[int] | None = None) -> set[str]:
-    """
-    Fast DDS files in /dev/shm that ``pids`` (default: any process) have open or mapped.
-
-    The ports every domain shares (below 7400) are left out: they outlive any one run.
-    """
-    used: set[str] = set()
-    for entry in Path('/proc').iterdir():
-        if not entry.name.isdigit() or (pids is not None and int(entry.name) not in pids):
-            continue
-        try:
-            for fd in (entry / 'fd').iterdir():
-                target = os.readlink(fd)
-                if target.startswith('/dev/shm/'):
-                    used.add(target[len('/dev/shm/'):].split(' ')[0])
-            for line in (entry / 'maps').read_text().splitlines():
-                if '/dev/shm/' in line:
-                    used.add(line.split('/dev/shm/', 1)[1].split(' ')[0])
-        except OSError:
-            continue
-    return {name for name in used if FASTDDS_SHM.match(name) and not SHARED_PORT.match(name)}

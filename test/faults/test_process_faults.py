@@ -194,10 +194,6 @@ def test_sigterm_to_the_bring_up_leaves_no_child_process(tmp_path):
         assert reader.message_count > 0
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    'known issue (docs/guarantees.md): in about 1 run of 5 the port files of one or two '
-    'participants (fastrtps_portNNNNN, without their _el lock) stay behind when peers shut '
-    'down at the same moment; fastdds shm clean does not remove them'))
 def test_sigterm_to_the_bring_up_leaves_no_stale_shared_memory(tmp_path):
     _, owners, rest = sigterm_bring_up(tmp_path)
     run_files = set().union(*(files for _, files in owners.values()))
