@@ -132,9 +132,13 @@ def test_lockstep_graph_run_is_recorded_without_loss(ros_graph, tmp_path):
     for topic, probe in probes.items():
         assert counts['/' + topic] == len(probe), topic
     assert counts['/cmd_vel'] == steps
-    # One state per step and one per episode start (and the unanswered one of a kick).
-    assert counts['/robot/odom'] == counts['/ball/odom'] == counts['/clock'] == \
-        steps + 6 + kicked
+    # One state per step and one per episode start (and the unanswered one of a kick). The
+    # sim sends a state again when a new odometry subscriber appears (docs/graph.md), so
+    # the states are counted by stamp; every copy sent is recorded on all three topics.
+    assert counts['/robot/odom'] == counts['/ball/odom'] == counts['/clock']
+    with BagReader(bag) as reader:
+        stamps = {cdr.odometry_stamp(data) for _, _, _, data in reader.messages(['/robot/odom'])}
+    assert len(stamps) == steps + 6 + kicked
     # Every recorded type (MarkerArray included) decodes with both independent readers.
     with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
         decoded = Counter(c.topic for c, _, raw in reader.messages()

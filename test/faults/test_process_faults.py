@@ -15,6 +15,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import time
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from faultkit import descendants, full_log, kill9, shm_files_in_use, wait_for_log
@@ -136,15 +137,23 @@ def test_recorder_killed_during_a_run_leaves_a_bag_that_recover_rebuilds(ros_gra
     assert ros_graph.call(SetBool, 'pause', SetBool.Request(data=True)).success
     probe_copy, fixed = tmp_path / 'probe.mcap', tmp_path / 'probe_fixed.mcap'
 
+    polls: list[tuple[float, dict[str, int]]] = []
+
     def flushed_everything() -> bool:
-        # What a kill would leave now: recover a copy and compare with what the probe saw.
+        # What a kill would leave now: recover a copy of the bag. The graph is paused, so
+        # once two copies a flush period apart agree, everything received is on disk. (The
+        # probe is no oracle here: the recorder may have matched a writer later than the
+        # probe did; test_recorder.py checks that nothing is lost once matched.)
         shutil.copy(bag, probe_copy)
         fixed.unlink(missing_ok=True)
         counts = recorded_counts(recover(probe_copy, fixed).path)
-        return all(counts['/' + topic] == len(probe) for topic, probe in probes.items())
+        now = time.monotonic()
+        polls.append((now, {'/' + topic: counts['/' + topic] for topic in probes}))
+        settled = [c for t, c in polls if now - t >= 0.5]
+        return bool(settled) and settled[-1] == polls[-1][1] and all(polls[-1][1].values())
 
     ros_graph.spin_until(flushed_everything, 15.0, 'the recorder to flush the paused run')
-    expected = {'/' + topic: len(probe) for topic, probe in probes.items()}
+    expected = polls[-1][1]
     kill9(ros_graph, next(p for p in ros_graph.processes if p.name == 'recorder_node'))
     assert cli.main(['analyze', str(bag), '--out', str(tmp_path / 'report')]) == 1  # truncated
     assert cli.main(['recover', str(bag), '--out', str(tmp_path / 'recovered.mcap')]) == 0
