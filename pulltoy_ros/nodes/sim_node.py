@@ -26,8 +26,8 @@ from pulltoy_ros.core.errors import ConfigError
 from pulltoy_ros.core.world import Placement, Scenario, World
 from pulltoy_ros.nodes.base import (
     LATCHED_QOS, length, main_of, non_negative_finite, one_of, Param, ParameterNode,
-    steady_clock, STREAM_QOS, WARN_PERIOD, world_config, world_config_reason,
-    world_parameters)
+    positive_finite, steady_clock, STREAM_QOS, WARN_PERIOD, world_config,
+    world_config_reason, world_parameters)
 from pulltoy_ros.nodes.markers import field_markers, update_markers
 from pulltoy_ros.nodes.messages import goal_pose, state_to_cdr, time_msg
 from rosgraph_msgs.msg import Clock
@@ -56,6 +56,9 @@ class SimNode(ParameterNode):
                                non_negative_finite),
         'publish_clock': Param(True, 'publish sim time on /clock'),
         'start_paused': Param(False, 'start paused: nothing moves until pause(false)'),
+        'lockstep_subscribers': Param(1, 'odometry subscribers that lockstep waits for before '
+                                      'it sends a state (2: the learner and a recorder)',
+                                      positive_finite),
     }
 
     def __init__(self, **kwargs):
@@ -138,7 +141,8 @@ class SimNode(ParameterNode):
             return  # an edge seen after resuming
         listeners = min(self.robot_pub.get_subscription_count(),
                         self.ball_pub.get_subscription_count())
-        matched = listeners > 0 and self.cmd_sub.get_publisher_count() > 0
+        matched = (listeners >= self.values['lockstep_subscribers']
+                   and self.cmd_sub.get_publisher_count() > 0)
         if (matched and self.values['lockstep']
                 and (not self.peers_matched or listeners > self.listeners)):
             self.publish_state()

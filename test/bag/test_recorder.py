@@ -101,7 +101,8 @@ def test_lockstep_graph_run_is_recorded_without_loss(ros_graph, tmp_path):
     bag = tmp_path / 'graph.mcap'
     recorder = ros_graph.start('recorder_node', params={'output': str(bag)})
     episodes = ros_graph.collect('learner/episode', DiagnosticStatus, qos=DEEP, publishers=0)
-    params = write_params_file(GraphOptions(task='ball', episodes=6, mode='pulltoy', seed=3),
+    params = write_params_file(GraphOptions(task='ball', episodes=6, mode='pulltoy', seed=3,
+                                            overrides={'sim_node': {'lockstep_subscribers': 2}}),
                                tmp_path / 'params.yaml')
     for node in ('pulltoy_node', 'learner_node'):
         ros_graph.start(node, params_file=params)
