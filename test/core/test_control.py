@@ -14,7 +14,8 @@ import pytest
 
 SQRT2 = math.sqrt(2.0)
 angles = st.floats(-math.pi, math.pi, allow_nan=False)
-speeds = st.floats(-5.0, 5.0, allow_nan=False)
+# Subnormal speeds (below 1e-308) underflow to 0 when scaled: not a wheel speed.
+speeds = st.floats(-5.0, 5.0, allow_nan=False, allow_subnormal=False)
 
 # phi_f -> (v_right, v_left) for A * V_c = 1, worked out by hand from eq. (1.2).
 PULLTOY_BY_HAND = [
