@@ -16,7 +16,7 @@ import numpy as np
 from pulltoy_ros.bag.trajectory import Episode, write_trajectory
 from pulltoy_ros.core.chase import run_until_catch
 from pulltoy_ros.core.episodes import Play
-from pulltoy_ros.core.world import Scenario, World, WorldConfig
+from pulltoy_ros.core.world import WorldConfig
 from pulltoy_ros.tools import experiments
 
 LAWS = (('pulltoy', experiments.PULLTOY_GAIN), ('thruster', experiments.THRUSTER_GAIN))
@@ -27,11 +27,7 @@ def write_moving_ball_bag(path: str | os.PathLike, config: WorldConfig | None = 
     config = config or WorldConfig()
     episodes = []
     for law, gain in LAWS:
-        world = World(config)
-        world.reset(np.random.default_rng(0), Scenario.GIVEN,
-                    placement=experiments.MOVING_BALL_START)
-        chase = run_until_catch(world, experiments.law_controller(
-            law, config.max_wheel_speed, gain), experiments.TIME_LIMIT, record=True)
+        chase, _ = experiments.chase_from(experiments.MOVING_BALL_START, law, gain, config)
         episodes.append(Episode(chase.trajectory[:, :, 0], info={
             'controller': law, 'gain': gain, 'success': not np.isnan(chase.catch_time[0])}))
     return write_trajectory(path, episodes, config, {'experiment': 'fig1_1b'})

@@ -18,7 +18,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from pulltoy_ros.core.chase import pulltoy_to_ball, run_until_catch, thruster_to_ball
+from pulltoy_ros.core.chase import Chase, pulltoy_to_ball, run_until_catch, thruster_to_ball
 from pulltoy_ros.core.errors import ConfigError
 from pulltoy_ros.core.world import (
     BALL_X, BALL_Y, Placement, ROBOT_X, ROBOT_Y, ROBOT_YAW, Scenario, V_LEFT, V_RIGHT, World,
@@ -205,6 +205,17 @@ def as_json(array: np.ndarray) -> Any:
 
 # -- Fig 1.1(b) ---------------------------------------------------------------------------
 
+def chase_from(placement: Placement, law: str, gain: float, config: WorldConfig,
+               time_limit: float = TIME_LIMIT) -> tuple[Chase, TurnMeter]:
+    """One law at top speed from ``placement`` until the catch, trajectory recorded."""
+    world = World(config)
+    world.reset(np.random.default_rng(0), Scenario.GIVEN, placement=placement)
+    meter = TurnMeter(world)
+    run = run_until_catch(world, law_controller(law, config.max_wheel_speed, gain),
+                          time_limit, record=True, on_step=meter)
+    return run, meter
+
+
 def moving_ball(placement: Placement = MOVING_BALL_START, config: WorldConfig | None = None,
                 time_limit: float = TIME_LIMIT,
                 thruster_gain: float = THRUSTER_GAIN) -> dict[str, Any]:
@@ -214,11 +225,7 @@ def moving_ball(placement: Placement = MOVING_BALL_START, config: WorldConfig | 
     runs = (('pulltoy', 'pulltoy', PULLTOY_GAIN), ('thruster', 'thruster', thruster_gain),
             ('thruster_low_gain', 'thruster', LOW_THRUSTER_GAIN))
     for name, law, gain in runs:
-        world = World(config)
-        world.reset(np.random.default_rng(0), Scenario.GIVEN, placement=placement)
-        meter = TurnMeter(world)
-        run = run_until_catch(world, law_controller(law, config.max_wheel_speed, gain),
-                              time_limit, record=True, on_step=meter)
+        run, meter = chase_from(placement, law, gain, config, time_limit)
         time = float(run.catch_time[0])
         last = run.trajectory.shape[0] if math.isnan(time) else round(
             time / config.control_period) + 1
