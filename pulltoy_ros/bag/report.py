@@ -39,7 +39,10 @@ def _draw_field(axes, config: WorldConfig) -> None:
 
 
 def _drawn(episodes: list[EpisodeTrack]) -> list[EpisodeTrack]:
-    """At most MAX_DRAWN_EPISODES, spread over the run (first and last included)."""
+    """At most MAX_DRAWN_EPISODES with states, spread over the run (first and last included)."""
+    # An episode can end before any of its states was recorded (a recorder that matched
+    # late): it stays in the tables but has nothing to draw.
+    episodes = [episode for episode in episodes if len(episode.states)]
     if len(episodes) <= MAX_DRAWN_EPISODES:
         return episodes
     picks = np.unique(np.linspace(0, len(episodes) - 1, MAX_DRAWN_EPISODES).round().astype(int))

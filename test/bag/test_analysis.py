@@ -107,3 +107,30 @@ def test_fig1_4_and_fig1_5_come_from_labelled_learning_bags(tmp_path, make_chase
         assert (out / name).stat().st_size > 0
     defense = figures['fig1_5_defense']['episodes']
     assert all(e['defense_angle_deg'] is not None for e in defense if e['time_to_catch'])
+
+
+def test_an_episode_with_no_recorded_state_is_reported_but_not_drawn(tmp_path):
+    # A recorder that matched late can hold a learner/episode with no state before it.
+    from rclpy.serialization import serialize_message
+    from pulltoy_ros.bag import topics
+    from pulltoy_ros.bag.trajectory import episode_status
+    from pulltoy_ros.bag.writer import BagWriter
+    from pulltoy_ros.nodes.messages import state_to_odometry
+
+    path = tmp_path / 'late.mcap'
+    with BagWriter(path) as writer:
+        channels = {name: writer.add_topic(topics.absolute(name), topics.GRAPH_TOPICS[name])
+                    for name in (topics.ROBOT_ODOM, topics.BALL_ODOM, topics.EPISODE)}
+        writer.write(channels[topics.EPISODE], serialize_message(episode_status(
+            {'episode': 0, 'steps': 3, 'success': False})), 1, 1)
+        robot, ball = state_to_odometry(np.zeros(9) + [0, 0, 0, 0, 0, 0.3, 0, 0, 0],
+                                        WorldConfig(), 2)
+        writer.write(channels[topics.ROBOT_ODOM], serialize_message(robot), 2, 2)
+        writer.write(channels[topics.BALL_ODOM], serialize_message(ball), 2, 2)
+        writer.write(channels[topics.EPISODE], serialize_message(episode_status(
+            {'episode': 1, 'steps': 0, 'success': False})), 3, 3)
+    run = analyze_bag(path)
+    assert [len(e.states) for e in run.episodes] == [0, 1]
+    out = tmp_path / 'report'
+    write_report([run], [], out, [path])
+    assert '| 0 |' in (out / 'report.md').read_text()
