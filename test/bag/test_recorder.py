@@ -180,6 +180,7 @@ def test_replayed_angles_drive_a_live_pulltoy_node_to_the_recorded_commands(
     ros_graph.start('pulltoy_node', params={'speed': WorldConfig().max_wheel_speed,
                                             'gain': 1.0})
     twists = ros_graph.collect('cmd_vel', Twist, qos=DEEP)
+    ros_graph.sync_with('pulltoy_node')  # its cmd_vel writer knows the probe's reader
     player = ros_graph.start('player_node', params={
         'bag': str(path), 'rate': 20.0, 'topics': ['pulltoy/angle'], 'wait_subscribers': 1},
         wait=False)
