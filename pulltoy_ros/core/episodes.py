@@ -21,7 +21,7 @@ from pulltoy_ros.core.args import LearnerArgs
 from pulltoy_ros.core.control import pulltoy
 from pulltoy_ros.core.discretize import Observation, StateSpace
 from pulltoy_ros.core.tasks import Rewards, Task
-from pulltoy_ros.core.world import Scenario, World, WorldConfig
+from pulltoy_ros.core.world import ROBOT_YAW, Scenario, World, WorldConfig
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -125,14 +125,48 @@ class EpisodeTracker:
                         self.steps[index].copy())
 
 
+class Starts:
+    """
+    Episode starts drawn ``batch`` at a time from ``rng``, with their heading and observation.
+
+    A restart of a few worlds costs mostly numpy call overhead (a ``ball`` batch of 4096
+    restarts about 130 worlds a step), so starts are drawn and observed for a whole batch
+    at once and handed out in order. Batch 1 draws exactly what ``World.reset`` draws.
+    """
+
+    def __init__(self, problem: Problem, world: World, rng: np.random.Generator, batch: int):
+        self.problem = problem
+        self.world = world
+        self.rng = rng
+        self.batch = batch
+        self._pool: list[np.ndarray] = []   # state (9, k), heading (2, k), Observation fields
+        self._next = 0
+
+    def take(self, count: int) -> tuple[np.ndarray, np.ndarray, Observation]:
+        """The next ``count`` starts: (9, count) states, their heading and observation."""
+        if not self._pool or self._next + count > self._pool[0].shape[-1]:
+            fresh = self._draw(max(self.batch, count))
+            self._pool = [np.concatenate([kept[..., self._next:], new], axis=-1)
+                          for kept, new in zip(self._pool, fresh)] if self._pool else fresh
+            self._next = 0
+        taken = [column[..., self._next:self._next + count] for column in self._pool]
+        self._next += count
+        return taken[0], taken[1], Observation(*taken[2:])
+
+    def _draw(self, count: int) -> list[np.ndarray]:
+        state = self.world.starts(self.rng, self.problem.scenario, count)
+        heading = np.stack([np.cos(state[ROBOT_YAW]), np.sin(state[ROBOT_YAW])])
+        return [state, heading, *self.problem.observe(state, heading)]
+
+
 class Batch:
     """N worlds that restart as soon as their episode ends (the training loop's worlds)."""
 
     def __init__(self, problem: Problem, n: int, rng: np.random.Generator):
         self.problem = problem
-        self.rng = rng
         self.world = World(problem.world, n)
         self.world.reset(rng, problem.scenario)
+        self.starts = Starts(problem, self.world, rng, n)
         self.tracker = EpisodeTracker(problem, n)
         self.obs = problem.observe(self.world.state)
 
@@ -146,9 +180,9 @@ class Batch:
         """Start new episodes where ``transition.done``; return the finished ones."""
         index = np.flatnonzero(transition.done)
         finished = self.tracker.finished(index, transition.success)
-        self.world.reset(self.rng, self.problem.scenario, mask=transition.done)
+        state, heading, fresh = self.starts.take(index.size)
+        self.world.place(index, state, heading)
         self.tracker.start(index)
-        fresh = self.problem.observe(self.world.state[:, index], self.world.heading()[:, index])
         for column, value in zip(self.obs, fresh):
             column[index] = value
         return finished

@@ -181,21 +181,33 @@ class World:
               mask: np.ndarray | None = None, placement: Placement | None = None) -> None:
         """Draw new starts for the worlds in ``mask`` (all if None) from ``rng``."""
         index = np.arange(self.n) if mask is None else np.flatnonzero(mask)
-        if index.size == 0:
-            return
+        if index.size:
+            self.place(index, self.starts(rng, scenario, index.size, placement))
+
+    def starts(self, rng: np.random.Generator, scenario: Scenario, count: int,
+               placement: Placement | None = None) -> np.ndarray:
+        """Draw ``count`` starting states, (9, count), as :meth:`reset` would."""
         if scenario is Scenario.GIVEN:
             if placement is None:
                 raise ConfigError('scenario "given" needs a placement')
-            start = self._given(placement, index.size)
-        else:
-            start = self._sample(rng, scenario, index.size)
+            return self._given(placement, count)
+        return self._sample(rng, scenario, count)
+
+    def place(self, index: np.ndarray, start: np.ndarray,
+              heading: np.ndarray | None = None) -> None:
+        """
+        Put the worlds ``index`` in the (9, k) states ``start`` (from :meth:`starts`).
+
+        ``heading`` is the (2, k) cos and sin of their yaws if already known.
+        """
         self.state[:, index] = start
         self.scored[index] = 0
         if self._heading_yaw is not None and self._heading_yaw.shape == (self.state.shape[1],):
             # Keep the heading cache valid for the other worlds.
             self._heading_yaw[index] = start[ROBOT_YAW]
-            self._heading[0, index] = np.cos(start[ROBOT_YAW])
-            self._heading[1, index] = np.sin(start[ROBOT_YAW])
+            if heading is None:
+                heading = np.stack([np.cos(start[ROBOT_YAW]), np.sin(start[ROBOT_YAW])])
+            self._heading[:, index] = heading
 
     def _given(self, placement: Placement, count: int) -> np.ndarray:
         values = require_finite('placement', np.asarray(placement, dtype=float))
