@@ -1,7 +1,7 @@
 """
 Lockstep speed of the node graph, next to a bare 3-hop DDS ring, in one run.
 
-``python -m bench.bench_graph [--episodes 150] [--starts 5]`` prints:
+``python -m bench.bench_graph [--episodes 150] [--starts 10]`` prints:
 
 - ring: three processes passing one Twist around (``ring/0 -> ring/1 -> ring/2 -> ring/0``),
   the DDS floor of a 3-hop lockstep loop (target: graph >= 0.8x ring);
@@ -149,7 +149,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--ring-member', type=int, default=-1, help=argparse.SUPPRESS)
     parser.add_argument('--rounds', type=int, default=3000)
     parser.add_argument('--episodes', type=int, default=150)
-    parser.add_argument('--starts', type=int, default=5, help='bring-ups timed for discovery')
+    parser.add_argument('--starts', type=int, default=10, help='bring-ups timed for discovery')
     args, _ = parser.parse_known_args(argv)
     if args.ring_member >= 0:
         ring_member(args.ring_member, args.rounds)

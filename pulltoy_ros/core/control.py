@@ -16,6 +16,9 @@ import numpy as np
 from pulltoy_ros.core.errors import ConfigError
 from pulltoy_ros.core.geometry import wrap_angle
 
+QUARTER_PI = np.pi / 4
+SQRT2 = np.sqrt(2.0)
+
 
 def require_finite(name: str, value) -> np.ndarray:
     """Return ``value`` as a float array, or raise naming ``name`` if any entry is NaN/inf."""
@@ -40,12 +43,14 @@ def pulltoy(phi_f, v_c, gain):
     """
     phi = wrap_angle(require_finite('phi_f', phi_f))
     speed = require_finite('gain', gain) * require_finite('v_c', v_c)
-    magnitude = np.abs(phi)
-    taper = speed * (np.cos(magnitude) - np.sin(magnitude))
-    in_front = magnitude < np.pi / 2
-    # The wheel on the target's side ("outer") and the other one, for a target on the left.
-    outer = np.where(in_front, speed, -taper)
-    inner = np.where(in_front, taper, -speed)
+    # cos m - sin m as sqrt(2) cos(m + pi/4): one cos instead of a cos and a sin (each
+    # ~10 ns an angle in numpy); the minimum restores the exact 1 of m = 0.
+    taper = np.minimum(SQRT2 * np.cos(np.abs(phi) + QUARTER_PI), 1.0)
+    # The wheel on the target's side ("outer") and the other one, for a target on the left:
+    # in front (taper >= -1) they are (1, taper), behind (taper <= -1) (-taper, -1), times
+    # the speed; the maxima pick the branch without a comparison of m with pi/2.
+    outer = np.maximum(-taper, 1.0) * speed
+    inner = np.maximum(taper, -1.0) * speed
     left_target = phi >= 0
     return np.where(left_target, outer, inner), np.where(left_target, inner, outer)
 

@@ -36,7 +36,7 @@ import numpy as np
 
 from pulltoy_ros.core.errors import ConfigError
 from pulltoy_ros.core.world import (
-    BALL_VX, BALL_VY, BALL_X, BALL_Y, ROBOT_X, ROBOT_Y, ROBOT_YAW, WorldConfig)
+    BALL_VX, BALL_VY, BALL_X, BALL_Y, ROBOT_X, ROBOT_Y, ROBOT_YAW, selected_columns, WorldConfig)
 
 ANGLE_BINS = 12
 ANGLE_BIN_WIDTH = 2.0 * math.pi / ANGLE_BINS
@@ -135,16 +135,20 @@ class StateSpace:
     def velocity_classes(self, vx, vy, line_x, line_y) -> np.ndarray:
         """Class 0..4 of the ball velocity (vx, vy) against the robot->ball line."""
         moving = vx * vx + vy * vy >= self.still_speed * self.still_speed
+        classes = np.zeros(moving.shape, dtype=np.intp)
         if not moving.any():  # every ball still (most steps of the ball tasks)
-            return np.zeros(moving.shape, dtype=np.intp)
+            return classes
+        columns = selected_columns(moving)
+        vx, vy, line_x, line_y = vx[columns], vy[columns], line_x[columns], line_y[columns]
         along = vx * line_x + vy * line_y
         across = line_x * vy - line_y * vx
         lengthwise = np.abs(along) >= np.abs(across)
         # away 1 / towards 3 when lengthwise, left 2 / right 4 otherwise; still 0.
-        classes = (np.where(lengthwise, along, across) <= 0).astype(np.intp)
-        classes *= 2
-        classes += 2 - lengthwise
-        classes *= moving
+        selected = (np.where(lengthwise, along, across) <= 0).astype(np.intp)
+        selected *= 2
+        selected += 2 - lengthwise
+        selected *= moving[columns]
+        classes[columns] = selected
         return classes
 
     def decode(self, index) -> tuple[np.ndarray, ...]:

@@ -143,7 +143,7 @@ class Starts:
         self._next = 0
 
     def take(self, count: int) -> tuple[np.ndarray, np.ndarray, Observation]:
-        """The next ``count`` starts: (9, count) states, their heading and observation."""
+        """Return the next ``count`` starts: (9, count) states, their heading and observation."""
         if not self._pool or self._next + count > self._pool[0].shape[-1]:
             fresh = self._draw(max(self.batch, count))
             self._pool = [np.concatenate([kept[..., self._next:], new], axis=-1)

@@ -158,6 +158,18 @@ class Placement(NamedTuple):
 MIN_START_GAP = 0.10  # m between robot and ball centres at a random start
 ROTATION_SIGNS = np.array([[-1.0], [1.0]])  # rotating (cos, sin) rows: minus, then plus
 NO_WORLDS = np.empty(0, dtype=np.intp)
+FEW_WORLDS = 0.25  # share of the worlds below which working on their columns alone pays
+
+
+def selected_columns(mask: np.ndarray) -> np.ndarray | slice:
+    """
+    Index of the columns where ``mask`` holds, or every column when most of them do.
+
+    Gathering a few columns and scattering them back beats a pass over all N, until
+    about a quarter of the worlds are in; results are the same either way (elementwise).
+    """
+    count = np.count_nonzero(mask)
+    return mask.nonzero()[0] if count < FEW_WORLDS * mask.size else slice(None)
 
 
 class World:
@@ -342,15 +354,19 @@ class World:
 
     def _move_ball(self, h):
         s = self.state
-        velocity = s[BALL_VX:BALL_VY + 1]
-        if not velocity.any():
+        if not s[BALL_VX:BALL_VY + 1].any():
             return  # every ball still (the usual case of N = 1): nothing moves
-        s[BALL_X:BALL_Y + 1] += velocity * h
-        speed = np.sqrt(s[BALL_VX] * s[BALL_VX] + s[BALL_VY] * s[BALL_VY])
+        # In the ball tasks only a few balls roll at a time (those the robot pushed).
+        moving = selected_columns((s[BALL_VX] != 0) | (s[BALL_VY] != 0))
+        position = s[BALL_X:BALL_Y + 1, moving]
+        velocity = s[BALL_VX:BALL_VY + 1, moving]
+        position += velocity * h
+        speed = np.sqrt(velocity[0] * velocity[0] + velocity[1] * velocity[1])
         # Rolling friction shortens the velocity by decel*h and never reverses it.
-        ratio = np.maximum(
+        velocity *= np.maximum(
             1.0 - (self.config.ball_deceleration * h) / np.maximum(speed, 1e-12), 0.0)
-        velocity *= ratio
+        s[BALL_X:BALL_Y + 1, moving] = position
+        s[BALL_VX:BALL_VY + 1, moving] = velocity
 
     def _push_ball(self, linear, angular, heading, robot_gives_way=None) -> bool:
         """
@@ -379,8 +395,8 @@ class World:
         cy, sy = heading[0, hit], heading[1, hit]
         lx = cy * dx + sy * dy
         ly = cy * dy - sy * dx
-        gx = lx - np.clip(lx, -half, half)
-        gy = ly - np.clip(ly, -half, half)
+        gx = lx - np.minimum(np.maximum(lx, -half), half)  # np.clip costs 3x on few values
+        gy = ly - np.minimum(np.maximum(ly, -half), half)
         g = np.sqrt(gx * gx + gy * gy)
         touching = g < c.ball_radius
         keep = touching.nonzero()[0]
