@@ -8,10 +8,11 @@ STAMP := $(VENV)/.installed
 
 .PHONY: main test bench lint clean
 
-$(STAMP): requirements/ros-wheels.txt requirements/base.txt requirements/test.txt setup.py
+$(STAMP): requirements/ros-wheels.txt requirements/base.txt requirements/test.txt \
+		requirements/bench.txt setup.py
 	$(PYTHON) -m venv $(VENV)
 	$(VENV)/bin/pip install -q -r requirements/ros-wheels.txt -r requirements/base.txt \
-		-r requirements/test.txt
+		-r requirements/test.txt -r requirements/bench.txt
 	$(VENV)/bin/pip install -q --no-deps -e .
 	touch $(STAMP)
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -11,10 +13,18 @@ TWO_PI = 2.0 * np.pi
 def wrap_angle(angle):
     """Wrap angles to (-pi, pi], so that +pi keeps its sign as in eq. (1.2)."""
     angle = np.asarray(angle, dtype=float)
+    if angle.ndim == 0 and math.isfinite(angle):
+        # One angle (the nodes' case): the same IEEE operations on Python floats, ~10x
+        # cheaper than numpy calls on a 0-d array.
+        return np.float64(_wrap(float(angle), math.floor, min))
+    return _wrap(angle, np.floor, np.minimum)
+
+
+def _wrap(angle, floor, minimum):
     # floor is several times cheaper than % on large batches.
-    wrapped = angle + TWO_PI * np.floor((np.pi - angle) * (1.0 / TWO_PI))
+    wrapped = angle + TWO_PI * floor((np.pi - angle) * (1.0 / TWO_PI))
     # Rounding can land one ulp above pi for inputs just above -pi; that is pi.
-    return np.minimum(wrapped, np.pi)
+    return minimum(wrapped, np.pi)
 
 
 def bearing(x, y, yaw, target_x, target_y):
