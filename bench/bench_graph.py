@@ -1,7 +1,8 @@
 """
 Lockstep speed of the node graph, next to a bare 3-hop DDS ring, in one run.
 
-``python -m bench.bench_graph [--episodes 150] [--starts 10]`` prints:
+``python -m bench.bench_graph [--episodes 150] [--repeats 3] [--starts 10]`` prints
+(medians of ``--repeats`` interleaved runs):
 
 - ring: three processes passing one Twist around (``ring/0 -> ring/1 -> ring/2 -> ring/0``),
   the DDS floor of a 3-hop lockstep loop (target: graph >= 0.8x ring);
@@ -149,21 +150,33 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--ring-member', type=int, default=-1, help=argparse.SUPPRESS)
     parser.add_argument('--rounds', type=int, default=3000)
     parser.add_argument('--episodes', type=int, default=150)
+    parser.add_argument('--repeats', type=int, default=3)
     parser.add_argument('--starts', type=int, default=10, help='bring-ups timed for discovery')
     args, _ = parser.parse_known_args(argv)
     if args.ring_member >= 0:
         ring_member(args.ring_member, args.rounds)
         return 0
-    ring = bench_ring(args.rounds)
-    graph = bench_graph(args.episodes, composed=False)
-    composed = bench_graph(args.episodes, composed=True)
-    print(f'ring (3 processes, Twist)      {ring:8.0f} steps/s')
+    # Interleaved repeats: the ratio of each repeat is measured under the same load.
+    rings, graphs, composeds = [], [], []
+    for seed in range(args.repeats):
+        rings.append(bench_ring(args.rounds))
+        graphs.append(bench_graph(args.episodes, composed=False, seed=seed))
+        composeds.append(bench_graph(args.episodes, composed=True, seed=seed))
+    ring = statistics.median(rings)
+    graph = sorted(graphs, key=lambda run: run.steps_per_second)[len(graphs) // 2]
+    composed = sorted(composeds, key=lambda run: run.steps_per_second)[len(composeds) // 2]
+    ratios = [run.steps_per_second / lap for run, lap in zip(graphs, rings)]
+    print(f'medians of {args.repeats} interleaved runs')
+    print(f'ring (3 processes, Twist)      {ring:8.0f} steps/s  '
+          f"(all: {', '.join(f'{r:.0f}' for r in rings)})")
     print(f'graph (3 processes, lockstep)  {graph.steps_per_second:8.0f} steps/s  '
-          f'= {graph.steps_per_second / ring:.2f}x ring (target >= 0.8x)  [{graph.summary()}]')
+          f'= {statistics.median(ratios):.2f}x ring (target >= 0.8x; per run '
+          f"{', '.join(f'{r:.2f}' for r in ratios)})  [{graph.summary()}]")
     print(f'composed (1 process)           {composed.steps_per_second:8.0f} steps/s  '
           f'(target >= 10,000)  [{composed.summary()}]')
-    discovery = [graph.discovery] + [bench_graph(2, composed=False, seed=i + 1).discovery
-                                     for i in range(args.starts - 1)]
+    discovery = [run.discovery for run in graphs] + [
+        bench_graph(2, composed=False, seed=args.repeats + i).discovery
+        for i in range(args.starts - len(graphs))]
     print(f'discovery to first step over {len(discovery)} bring-ups: median '
           f'{statistics.median(discovery):.2f} s, worst {max(discovery):.2f} s '
           f'(all: {", ".join(f"{d:.2f}" for d in discovery)})')

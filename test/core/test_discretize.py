@@ -92,6 +92,19 @@ def test_a_distance_on_an_edge_falls_in_the_upper_bin():
     np.testing.assert_array_equal(SPACE.decode(SPACE.observe(state).index)[1], [1, 2, 3])
 
 
+def test_velocity_classes_of_a_few_moving_balls_in_a_batch_are_those_of_each_alone():
+    rng = np.random.default_rng(3)
+    n = 40
+    velocity = np.zeros((2, n))
+    velocity[:, [4, 17]] = rng.uniform(-0.5, 0.5, (2, 2))  # fewer than a quarter move
+    state = make_state(rng.uniform(-3, 3, n), rng.uniform(0.05, 0.9, n),
+                       rng.uniform(-3, 3, n), rng.uniform(0.1, 1.2, n), velocity)
+    batch = SPACE.observe(state).index
+    alone = [SPACE.observe(state[:, [k]]).index[0] for k in range(n)]
+    np.testing.assert_array_equal(batch, alone)
+    assert (SPACE.decode(batch)[4][[4, 17]] > 0).all()
+
+
 def test_velocity_classes_still_away_left_towards_right():
     s = SPACE.still_speed
     velocity = np.array([(0.9 * s, 0.0), (0.3, 0.1), (0.1, 0.3), (-0.3, -0.1), (0.1, -0.3)])

@@ -244,11 +244,14 @@ def test_random_starts_keep_robot_and_ball_apart():
 
 
 @pytest.mark.parametrize('law', ['random', 'pulltoy'])
-def test_batch_of_n_equals_n_single_world_runs_bit_for_bit(law):
+# Still balls start moving one by one as robots push them: the ball motion then works on
+# the few moving columns (world.selected_columns), the singles on whole rows.
+@pytest.mark.parametrize('scenario', [Scenario.MOVING_BALL, Scenario.RANDOM])
+def test_batch_of_n_equals_n_single_world_runs_bit_for_bit(law, scenario):
     n, steps = 24, 240
     rng = np.random.default_rng(11)
     batch = World(n=n)
-    batch.reset(rng, Scenario.MOVING_BALL)
+    batch.reset(rng, scenario)
     singles = []
     for column in range(n):
         single = World()
