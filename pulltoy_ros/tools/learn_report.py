@@ -81,15 +81,17 @@ def threshold_crossing(result: TrainResult, threshold: float) -> dict[str, Any]:
     return {'episodes': None, 'wall_seconds': None}
 
 
-def convergence(budget: Budget, progress: Progress) -> tuple[dict, dict]:
+def convergence(budget: Budget, progress: Progress, seed: int | None = None
+                ) -> tuple[dict, dict]:
     """Train every task x action set x init; results (JSON-able) and the trained tables."""
     results: dict[str, dict] = {}
     tables: dict[tuple[str, str, str], np.ndarray] = {}
+    seeded = {} if seed is None else {'seed': seed}
     for task in (t.value for t in Task):
         results[task] = {}
         for actions in ACTION_SETS:
             for init in INITS:
-                args = budget.args(task, actions, init)
+                args = budget.args(task, actions, init, **seeded)
                 result = train(args)
                 tables[task, actions, init] = result.table
                 results[task][f'{actions}/{init}'] = {
