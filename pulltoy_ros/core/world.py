@@ -11,7 +11,7 @@ Description
     centred on each short wall: the opponent goal at x = +length/2, the own goal at
     x = -length/2. A square two-wheeled robot (side ``robot_size``, wheels
     ``wheel_separation`` apart) and a ball that rolls, decelerates, bounces off walls
-    and is pushed by the robot.
+    and goal posts (the walls' ends, points) and is pushed by the robot.
 
 Action
     Commanded wheel speeds ``(v_right, v_left)`` in m/s, each of shape (N,). They are
@@ -469,7 +469,42 @@ class World:
                                   np.where(wall, sign * (2 * limit_x) - x, x))
         s[BALL_VX, end] *= np.where(done, 0.0, np.where(wall, -c.wall_restitution, 1.0))
         s[BALL_VY, end] *= np.where(done, 0.0, 1.0)
-        return np.concatenate([side, end[wall]])
+        pocket = in_mouth & ~done
+        return np.concatenate([side, end[wall], self._bounce_off_posts(end[pocket], sign[pocket])])
+
+    def _bounce_off_posts(self, pocket: np.ndarray, sign: np.ndarray) -> np.ndarray:
+        """
+        Bounce balls in a goal mouth, short of the line, off the posts; return those worlds.
+
+        The posts are the ends of the short walls, points at (sign * half_length,
+        +-goal_width / 2). Without them a ball in the mouth that slid sideways past a post
+        would be mirrored across the goal line by the wall (up to 2 ball radii back).
+        """
+        if pocket.size == 0:
+            return NO_WORLDS
+        c = self.config
+        s = self.state
+        post_x = sign * c.half_length
+        post_y = np.where(s[BALL_Y, pocket] < 0, -c.goal_width / 2, c.goal_width / 2)
+        dx = s[BALL_X, pocket] - post_x
+        dy = s[BALL_Y, pocket] - post_y
+        gap = np.sqrt(dx * dx + dy * dy)
+        touching = (gap < c.ball_radius).nonzero()[0]
+        if touching.size == 0:
+            return NO_WORLDS
+        hit = pocket[touching]
+        # Normal from the post to the ball centre; a centre exactly on the post goes back
+        # into the field.
+        gap = gap[touching]
+        on_post = gap == 0.0
+        nx = np.where(on_post, -sign[touching], dx[touching] / np.where(on_post, 1.0, gap))
+        ny = np.where(on_post, 0.0, dy[touching] / np.where(on_post, 1.0, gap))
+        s[BALL_X, hit] = post_x[touching] + nx * c.ball_radius
+        s[BALL_Y, hit] = post_y[touching] + ny * c.ball_radius
+        closing = np.minimum(s[BALL_VX, hit] * nx + s[BALL_VY, hit] * ny, 0.0)
+        s[BALL_VX, hit] -= (1.0 + c.wall_restitution) * closing * nx
+        s[BALL_VY, hit] -= (1.0 + c.wall_restitution) * closing * ny
+        return hit
 
     # -- observations -------------------------------------------------------------------
 

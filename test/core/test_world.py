@@ -116,6 +116,25 @@ def test_ball_rolling_into_a_goal_mouth_is_scored_and_stays(direction, expected)
     assert world.state[BALL_VX, 0] == 0.0 and world.state[BALL_VY, 0] == 0.0
 
 
+@pytest.mark.parametrize('side', [1.0, -1.0])
+def test_ball_sliding_along_the_goal_line_bounces_off_the_post_without_jumping(side):
+    world = still_world(Placement(0.0, -0.5, 0.0, 0.0, 0.0))
+    # In the mouth, its centre short of the line (the pocket), rolling towards a post.
+    world.state[[BALL_X, BALL_Y, BALL_VX, BALL_VY], 0] = (
+        CONFIG.half_length - 0.6 * CONFIG.ball_radius, 0.1 * side, 0.0, 0.5 * side)
+    pocket_x = CONFIG.half_length - CONFIG.ball_radius
+    previous_x = world.state[BALL_X, 0]
+    for _ in range(20):
+        world.step(np.zeros(1), np.zeros(1))
+        x, y = world.state[BALL_X, 0], world.state[BALL_Y, 0]
+        assert not (x > pocket_x and abs(y) >= CONFIG.goal_width / 2), 'past the post'
+        assert abs(x - previous_x) < 0.5 * CONFIG.control_period + 1e-9, 'the ball jumped'
+        previous_x = x
+    # Off the post's round end: back out of the mouth, into the field.
+    assert world.state[BALL_VX, 0] < 0 and world.state[BALL_X, 0] < pocket_x
+    assert world.scored[0] == 0
+
+
 def test_reset_clears_the_score():
     world = still_world(Placement(0.0, 0.5, 0.0, 0.6, 0.0, 1.0, 0.0))
     for _ in range(20):
