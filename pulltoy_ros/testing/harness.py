@@ -145,6 +145,11 @@ def shm_files_in_use(pids: set[int] | None = None) -> set[str]:
 
     The ports every domain shares (below 7400) are left out: they outlive any one run.
     """
+    return {name for name in _shm_files_open(pids)
+            if FASTDDS_SHM.match(name) and not SHARED_PORT.match(name)}
+
+
+def _shm_files_open(pids: set[int] | None) -> set[str]:
     used: set[str] = set()
     for entry in Path('/proc').iterdir():
         if not entry.name.isdigit() or (pids is not None and int(entry.name) not in pids):
@@ -159,35 +164,52 @@ def shm_files_in_use(pids: set[int] | None = None) -> set[str]:
                     used.add(line.split(f'{SHM_DIR}/', 1)[1].split(' ')[0])
         except OSError:
             continue
-    return {name for name in used if FASTDDS_SHM.match(name) and not SHARED_PORT.match(name)}
+    return used
+
+
+ORPHAN_AGE = 5.0  # s: a participant maps the port it creates within milliseconds
 
 
 def remove_orphaned_ports(domain_id: int) -> list[str]:
     """
-    Remove the domain's Fast DDS port files that no process uses and whose lock is gone.
+    Remove Fast DDS port files that no process uses and whose lock is gone.
 
-    When peers shut down at the same moment, a port can outlive every participant without
-    its ``_el`` lock file; ``fastdds shm clean`` goes by that lock and leaves such a port.
-    Only ports of ``domain_id`` (7400 + 250 d to 7649 + 250 d) are looked at.
+    When peers shut down at the same moment, or are killed, a port can outlive every
+    participant without its ``_el`` lock file; ``fastdds shm clean`` goes by that lock and
+    leaves such a port. Ports of ``domain_id`` (7400 + 250 d to 7649 + 250 d) go as soon as
+    they are orphaned. The ports below 7400 that every domain shares go once they are also
+    older than ``ORPHAN_AGE`` (so that a participant of another run, starting now, keeps
+    its new port): orphaned ones made later runs lose messages (2 of 6 runs of the replay
+    and resume tests failed with 24 of them in /dev/shm, none of 12 without).
     """
     low = 7400 + 250 * domain_id
     ports: dict[int, list[Path]] = {}
     for path in SHM_DIR.glob('*fastrtps_port*'):
         match = PORT_FILE.match(path.name)
-        if match and low <= int(match[2]) < low + 250:
+        if match and (low <= int(match[2]) < low + 250 or SHARED_PORT.match(path.name)):
             ports.setdefault(int(match[2]), []).append(path)
     if not ports:
         return []
-    in_use = shm_files_in_use()
+    in_use = _shm_files_open(None)
     removed = []
-    for files in ports.values():
+    for port, files in ports.items():
         names = {path.name for path in files}
         if names & in_use or any(name.endswith('_el') for name in names):
+            continue
+        shared = not low <= port < low + 250
+        if shared and not all(_older_than(path, ORPHAN_AGE) for path in files):
             continue
         for path in files:
             path.unlink(missing_ok=True)
             removed.append(path.name)
     return removed
+
+
+def _older_than(path: Path, seconds: float) -> bool:
+    try:
+        return time.time() - path.stat().st_mtime > seconds
+    except OSError:
+        return False
 
 
 # -- processes --------------------------------------------------------------------------
@@ -361,6 +383,7 @@ class RosGraph:
     # -- lifecycle ----------------------------------------------------------------------
 
     def __enter__(self) -> RosGraph:
+        remove_orphaned_ports(self.domain_id)  # left by killed processes of earlier runs
         self._env_guard = environment_applied(self.env)
         self._env_guard.__enter__()
         self.context = Context()

@@ -91,7 +91,14 @@ def test_learner_learns_ball_and_resumes_from_its_table(ros_graph, tmp_path):
 
     episodes.clear()
     more = GraphOptions(**{**options.__dict__, 'episodes': 3})
+    # Paused until the new learner's episode writer knows the probe (volatile QoS): else
+    # its first episodes can be over before discovery.
+    assert ros_graph.call(SetBool, 'pause', SetBool.Request(data=True)).success
     ros_graph.start('learner_node', params_file=write_params_file(more, tmp_path / 'more.yaml'))
+    ros_graph.spin_until(lambda: episodes.subscription.get_publisher_count() > 0, 15.0,
+                         'the new learner on learner/episode')
+    ros_graph.sync_with('learner_node')
+    assert ros_graph.call(SetBool, 'pause', SetBool.Request(data=False)).success
     records = [episode_record(m) for m in episodes.wait_for(3, timeout=30.0)]
     assert [r['episode'] for r in records] == [trained, trained + 1, trained + 2]
     ros_graph.stop(ros_graph.processes[-1])
