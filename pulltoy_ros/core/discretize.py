@@ -35,6 +35,7 @@ from typing import NamedTuple
 import numpy as np
 
 from pulltoy_ros.core.errors import ConfigError
+from pulltoy_ros.core.geometry import heading_of
 from pulltoy_ros.core.world import (
     BALL_VX, BALL_VY, BALL_X, BALL_Y, ROBOT_X, ROBOT_Y, ROBOT_YAW, selected_columns, WorldConfig)
 
@@ -104,9 +105,7 @@ class StateSpace:
         ``heading`` is the (2, N) cos and sin of the yaws if known (:meth:`World.heading`).
         """
         if heading is None:
-            heading = np.empty((2,) + state.shape[1:])
-            np.cos(state[ROBOT_YAW], out=heading[0])
-            np.sin(state[ROBOT_YAW], out=heading[1])
+            heading = heading_of(state[ROBOT_YAW])
         cos_yaw, sin_yaw = heading
         front_x, front_y = state[ROBOT_X:ROBOT_Y + 1] + self.world.robot_half_size * heading
         # Rows: ball, opponent goal; both targets go through one set of numpy calls.

@@ -20,6 +20,7 @@ from pulltoy_ros.core.actions import ActionSet
 from pulltoy_ros.core.args import LearnerArgs
 from pulltoy_ros.core.control import pulltoy
 from pulltoy_ros.core.discretize import Observation, StateSpace
+from pulltoy_ros.core.geometry import heading_of
 from pulltoy_ros.core.tasks import Rewards, Task
 from pulltoy_ros.core.world import ROBOT_YAW, Scenario, World, WorldConfig
 
@@ -155,7 +156,7 @@ class Starts:
 
     def _draw(self, count: int) -> list[np.ndarray]:
         state = self.world.starts(self.rng, self.problem.scenario, count)
-        heading = np.stack([np.cos(state[ROBOT_YAW]), np.sin(state[ROBOT_YAW])])
+        heading = heading_of(state[ROBOT_YAW])
         return [state, heading, *self.problem.observe(state, heading)]
 
 

@@ -60,7 +60,7 @@ import numpy as np
 
 from pulltoy_ros.core.control import limit_wheels, require_finite
 from pulltoy_ros.core.errors import ConfigError, parse_choice
-from pulltoy_ros.core.geometry import bearing, front_point, wrap_angle
+from pulltoy_ros.core.geometry import bearing, front_point, heading_of, wrap_angle
 
 ROBOT_X, ROBOT_Y, ROBOT_YAW, V_RIGHT, V_LEFT, BALL_X, BALL_Y, BALL_VX, BALL_VY = range(9)
 STATE_SIZE = 9
@@ -184,7 +184,7 @@ class World:
         self.scored = np.zeros(n, dtype=np.int8)
         self._limits_of: WorldConfig | None = None
         self._limits_cache: tuple[np.ndarray, np.ndarray] = ()
-        self._heading = np.empty((2, n))
+        self._heading: np.ndarray | None = None  # cos and sin of _heading_yaw
         self._heading_yaw: np.ndarray | None = None  # the yaws _heading belongs to
 
     # -- starts -----------------------------------------------------------------------
@@ -217,9 +217,7 @@ class World:
         if self._heading_yaw is not None and self._heading_yaw.shape == (self.state.shape[1],):
             # Keep the heading cache valid for the other worlds.
             self._heading_yaw[index] = start[ROBOT_YAW]
-            if heading is None:
-                heading = np.stack([np.cos(start[ROBOT_YAW]), np.sin(start[ROBOT_YAW])])
-            self._heading[:, index] = heading
+            self._heading[:, index] = heading_of(start[ROBOT_YAW]) if heading is None else heading
 
     def _given(self, placement: Placement, count: int) -> np.ndarray:
         values = require_finite('placement', np.asarray(placement, dtype=float))
@@ -327,10 +325,7 @@ class World:
         yaw = self.state[ROBOT_YAW]
         if (self._heading_yaw is None or self._heading_yaw.shape != yaw.shape
                 or not (self._heading_yaw == yaw).all()):
-            if self._heading.shape[1:] != yaw.shape:
-                self._heading = np.empty((2,) + yaw.shape)
-            np.cos(yaw, out=self._heading[0])
-            np.sin(yaw, out=self._heading[1])
+            self._heading = heading_of(yaw)
             self._heading_yaw = yaw.copy()
         return self._heading
 
@@ -365,8 +360,9 @@ class World:
         # Rolling friction shortens the velocity by decel*h and never reverses it.
         velocity *= np.maximum(
             1.0 - (self.config.ball_deceleration * h) / np.maximum(speed, 1e-12), 0.0)
-        s[BALL_X:BALL_Y + 1, moving] = position
-        s[BALL_VX:BALL_VY + 1, moving] = velocity
+        if not isinstance(moving, slice):  # gathered columns are copies: write them back
+            s[BALL_X:BALL_Y + 1, moving] = position
+            s[BALL_VX:BALL_VY + 1, moving] = velocity
 
     def _push_ball(self, linear, angular, heading, robot_gives_way=None) -> bool:
         """

@@ -49,24 +49,25 @@ def send(graph, twists, angle: float) -> Twist:
 ANGLES = [0.0, 0.3, 1.2, -0.3, -1.2, math.pi / 2, 2.0, 3.0, -2.0, -3.0, math.pi]
 
 
-def test_pulltoy_angles_give_the_paper_twist_on_both_branches(controller):
-    graph, twists = controller
-    for angle in ANGLES:
+def assert_drives_by(graph, twists, angles, paper_law) -> None:
+    """Each angle sent gives the Twist of the wheel speeds ``paper_law(angle)``."""
+    for angle in angles:
         twist = send(graph, twists, angle)
-        linear, angular = as_twist(*paper_pulltoy(angle))
+        linear, angular = as_twist(*paper_law(angle))
         assert twist.linear.x == pytest.approx(linear, abs=1e-12), f'angle {angle}'
         assert twist.angular.z == pytest.approx(angular, abs=1e-12), f'angle {angle}'
+
+
+def test_pulltoy_angles_give_the_paper_twist_on_both_branches(controller):
+    graph, twists = controller
+    assert_drives_by(graph, twists, ANGLES, paper_pulltoy)
 
 
 def test_thruster_method_follows_eq_1_1_with_wheel_limit(controller):
     graph, twists = controller
     result = graph.set_parameters('pulltoy_node', {'method': 'thruster'})
     assert result[0].successful, result[0].reason
-    for omega in (0.0, 0.5, -0.5, 3.0, -3.0):
-        twist = send(graph, twists, omega)
-        linear, angular = as_twist(*paper_thruster(omega))
-        assert twist.linear.x == pytest.approx(linear, abs=1e-12), f'omega {omega}'
-        assert twist.angular.z == pytest.approx(angular, abs=1e-12), f'omega {omega}'
+    assert_drives_by(graph, twists, (0.0, 0.5, -0.5, 3.0, -3.0), paper_thruster)
 
 
 def test_nan_angle_stops_the_robot_and_the_node_keeps_running(controller):
