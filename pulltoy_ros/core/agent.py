@@ -24,9 +24,10 @@ phi_f as an angle (the learner node publishes it) where the trainer turns the un
 to the ball by the offset: the same law, equal to within rounding (an ulp of the wheel
 speeds), not bit for bit.
 
-Modes: ``train`` (epsilon-greedy by ``LearnerArgs.epsilon(episodes)``, learning),
-``greedy`` (no exploration, no learning) and ``pulltoy`` (the baseline: the continuous
-bearing of the ball, no table use); rewards and episode ends are the same in all three.
+Modes (:class:`Mode`, the words of the learner node's ``mode`` parameter): ``train``
+(epsilon-greedy by ``LearnerArgs.epsilon(episodes)``, learning), ``eval`` (greedy: no
+exploration, no learning) and ``pulltoy`` (the baseline: the continuous bearing of the
+ball, no table use); rewards and episode ends are the same in all three.
 """
 
 from __future__ import annotations
@@ -46,11 +47,11 @@ from pulltoy_ros.core.qtable import load_table, save_table
 from pulltoy_ros.core.world import STATE_SIZE, WorldConfig
 
 
-class Mode(enum.Enum):
-    """What :meth:`Agent.step` does with the table."""
+class Mode(enum.StrEnum):
+    """What :meth:`Agent.step` does with the table; the values are the node parameter's."""
 
     TRAIN = 'train'
-    GREEDY = 'greedy'
+    EVAL = 'eval'              # greedy: no exploration, no learning
     PULLTOY = 'pulltoy'
 
     @classmethod
@@ -85,7 +86,7 @@ class Agent:
                  table: np.ndarray | None = None, mode: Mode | str = Mode.TRAIN):
         self.args = args
         self.problem = Problem.from_args(args, world_config)
-        self.mode = Mode.parse(mode) if isinstance(mode, str) else mode
+        self.mode = Mode.parse(mode)
         rngs = generators(args.seed)
         self.rng = rngs.agent
         if table is None:
@@ -102,7 +103,7 @@ class Agent:
 
     @classmethod
     def load(cls, path: str | Path, args: LearnerArgs, world_config: WorldConfig | None = None,
-             mode: Mode | str = Mode.GREEDY, allow_other_robot: bool = False) -> Agent:
+             mode: Mode | str = Mode.EVAL, allow_other_robot: bool = False) -> Agent:
         """
         Agent over the table in ``path``.
 

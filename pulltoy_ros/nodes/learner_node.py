@@ -53,7 +53,6 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
-MODES = {'train': Mode.TRAIN, 'eval': Mode.GREEDY, 'pulltoy': Mode.PULLTOY}
 TRAINER_ONLY = {'num_worlds', 'eval_every', 'eval_starts', 'eval_seed', 'episodes'}
 GOAL_TOLERANCE = 1e-6  # m
 WAIT_PERIOD = 2.0  # s without a new state before the learner says what it waits for
@@ -115,7 +114,7 @@ class LearnerNode(ParameterNode):
         **world_parameters(),
         **learner_parameters(),
         'mode': Param('train', 'train, eval (greedy from table) or pulltoy (baseline)',
-                      one_of(*MODES)),
+                      one_of(*Mode)),
         'episodes': Param(0, 'stop after this many episodes (0: no limit)', non_negative),
         'table': Param('', 'Q-table .npz to resume from and save to ("": none)'),
         'save_every': Param(100, 'episodes between table saves (0: only on shutdown)',
@@ -159,13 +158,13 @@ class LearnerNode(ParameterNode):
 
     def _make_agent(self) -> Agent:
         args = LearnerArgs.from_mapping(self.values)
-        mode = MODES[self.values['mode']]
+        mode = Mode(self.values['mode'])
         path = self.values['table']
         if path and Path(path).exists():
             agent = Agent.load(path, args, self.world, mode, self.values['allow_other_robot'])
             self.get_logger().info(f'resumed {path} after {agent.episodes} episodes')
             return agent
-        if mode is Mode.GREEDY:
+        if mode is Mode.EVAL:
             raise ConfigError(f'mode eval needs an existing table file, got {path!r}')
         return Agent(args, self.world, mode=mode)
 
@@ -367,7 +366,7 @@ class LearnerNode(ParameterNode):
             return
         self.world = world_config(self.values)
         self.bounds = state_bounds(self.world)
-        mode = MODES[self.values['mode']]
+        mode = Mode(self.values['mode'])
         try:  # same problem shape: keep what was learned
             args = LearnerArgs.from_mapping(self.values)
             agent = Agent(args, self.world, self.agent.table, mode)

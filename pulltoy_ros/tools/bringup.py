@@ -30,6 +30,7 @@ import tempfile
 import time
 from typing import Any
 
+from pulltoy_ros.core.agent import Mode
 from pulltoy_ros.core.errors import ConfigError, PulltoyError
 from pulltoy_ros.core.files import write_text
 from pulltoy_ros.core.robots import DEFAULT_ROBOT
@@ -55,7 +56,7 @@ class GraphOptions:
     robot: str = DEFAULT_ROBOT       # profile of core.robots, for every node
     episodes: int = 200
     seed: int = 0                    # sim starts; the learner uses seed + 1
-    mode: str = 'train'              # train | eval | pulltoy
+    mode: str = Mode.TRAIN.value     # the learner's mode parameter: a Mode's value
     table: str = ''                  # Q-table to resume from / save to
     composed: bool = False
     lockstep: bool = True
@@ -393,7 +394,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_robot_argument(parser)
     parser.add_argument('--episodes', type=POSITIVE_INT, default=defaults.episodes)
     parser.add_argument('--seed', type=SEED, default=defaults.seed)
-    parser.add_argument('--mode', default=defaults.mode, choices=['train', 'eval', 'pulltoy'])
+    parser.add_argument('--mode', default=defaults.mode, choices=[m.value for m in Mode])
     parser.add_argument('--table', type=OutputFile(),
                         help='Q-table .npz to resume from and save to')
     parser.add_argument('--composed', action='store_true',

@@ -77,8 +77,8 @@ def test_done_step_returns_angle_zero_and_the_reward():
     assert agent.last_episode.success
 
 
-def test_greedy_and_pulltoy_modes_do_not_learn():
-    for mode in (Mode.GREEDY, 'pulltoy'):
+def test_eval_and_pulltoy_modes_do_not_learn():
+    for mode in (Mode.EVAL, 'pulltoy'):
         agent = Agent(ARGS, mode=mode)
         before = agent.table.copy()
         run_agent(agent, 2, np.random.default_rng(0))
@@ -94,7 +94,7 @@ def test_train_mode_learns():
 
 
 def test_accepts_flat_and_column_states_and_refuses_bad_ones():
-    agent = Agent(ARGS, mode='greedy')
+    agent = Agent(ARGS, mode='eval')
     world = World(agent.problem.world, 1)
     world.reset(np.random.default_rng(0))
     assert not agent.step(world.state.ravel()).done
@@ -141,5 +141,5 @@ def test_an_agent_saves_its_robot_and_loads_only_on_it_unless_allowed(tmp_path: 
 def test_table_of_the_wrong_shape_is_refused():
     with pytest.raises(ConfigError, match='does not match'):
         Agent(ARGS, table=np.zeros((3, 3)))
-    with pytest.raises(ConfigError, match='train, greedy, pulltoy'):
+    with pytest.raises(ConfigError, match='train, eval, pulltoy'):
         Agent(ARGS, mode='explore')
