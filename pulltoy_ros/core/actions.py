@@ -38,7 +38,7 @@ from pulltoy_ros.core.errors import parse_choice
 from pulltoy_ros.core.geometry import wrap_angle
 
 
-class ActionKind(enum.Enum):
+class ActionKind(enum.StrEnum):
     """Names of the action sets."""
 
     UNEVEN = 'uneven'
@@ -66,7 +66,7 @@ class ActionSet:
     @classmethod
     def make(cls, kind: ActionKind | str, switch: float = 0.0) -> ActionSet:
         """Return the set ``kind``; ``switch`` > 0 makes ``uneven`` follow the To-Goal target."""
-        kind = ActionKind.parse(kind) if isinstance(kind, str) else kind
+        kind = ActionKind.parse(kind)
         if kind is ActionKind.UNEVEN:
             return cls(kind, np.radians(UNEVEN_OFFSETS_DEG), True, switch)
         count = len(UNEVEN_OFFSETS_DEG) if kind is ActionKind.EVEN else FINE_ACTIONS

@@ -4,6 +4,11 @@
 The trainer, ``pulltoy train`` (one ``--flag`` per field), the sweeps' records and the
 learner node's parameters all map onto it through :meth:`LearnerArgs.from_mapping`;
 ``field.metadata['help']`` is each field's help text.
+
+The choice fields (task, actions, target, init, scenario) hold members of their enums;
+``__post_init__`` turns the strings they are given into them. The enums are ``StrEnum``s:
+a member equals its string and ``json.dumps`` writes that string, so the sweeps' run ids,
+their records and the Q-table metadata read as they did when the fields were strings.
 """
 
 from __future__ import annotations
@@ -25,7 +30,7 @@ def option(default, help_text: str):
     return dataclasses.field(default=default, metadata={'help': help_text})
 
 
-class Target(enum.Enum):
+class Target(enum.StrEnum):
     """What the ``uneven`` offsets are measured from (actions module docstring)."""
 
     BALL = 'ball'
@@ -36,7 +41,7 @@ class Target(enum.Enum):
         return parse_choice(cls, name, 'target')
 
 
-class Init(enum.Enum):
+class Init(enum.StrEnum):
     """Initial Q-values: all zero, or seeded from rollouts of a hand-made controller."""
 
     ZERO = 'zero'
@@ -52,14 +57,14 @@ class Init(enum.Enum):
 class LearnerArgs:
     """Hyper-parameters and problem definition of one Q-learning run."""
 
-    task: str = option('ball', 'task: ball, ball_to_goal, offense or defense')
-    actions: str = option('uneven', 'action set: uneven, even or fine')
-    target: str = option('ball', 'what the uneven offsets follow: ball, or switch (the ball, '
-                         'then the goal once the ball is caught)')
-    init: str = option('pulltoy', 'initial Q-values: zero, pulltoy (Pulltoy rollouts) or '
-                       'switching (rollouts of Pulltoy to the ball, then to the goal)')
-    scenario: str = option('', 'episode starts (random, moving_ball, defense); empty: the '
-                           "task's own")
+    task: Task = option(Task.BALL, 'task: ball, ball_to_goal, offense or defense')
+    actions: ActionKind = option(ActionKind.UNEVEN, 'action set: uneven, even or fine')
+    target: Target = option(Target.BALL, 'what the uneven offsets follow: ball, or switch (the '
+                            'ball, then the goal once the ball is caught)')
+    init: Init = option(Init.PULLTOY, 'initial Q-values: zero, pulltoy (Pulltoy rollouts) or '
+                        'switching (rollouts of Pulltoy to the ball, then to the goal)')
+    scenario: Scenario | str = option('', 'episode starts (random, moving_ball, defense); '
+                                      "empty: the task's own")
     alpha: float = option(0.2, 'step size of eq. (1.3) at the first episode')
     alpha_end: float = option(0.2, 'step size after alpha_decay_episodes')
     alpha_decay_episodes: int = option(0, 'episodes of the linear step-size decay (0: alpha '
@@ -84,12 +89,11 @@ class LearnerArgs:
     eval_seed: int = option(12345, 'seed of the fixed evaluation starts')
 
     def __post_init__(self):
-        Task.parse(self.task)
-        ActionKind.parse(self.actions)
-        Target.parse(self.target)
-        Init.parse(self.init)
-        if self.scenario:
-            Scenario.parse(self.scenario)
+        choices = {'task': Task.parse(self.task), 'actions': ActionKind.parse(self.actions),
+                   'target': Target.parse(self.target), 'init': Init.parse(self.init),
+                   'scenario': Scenario.parse(self.scenario) if self.scenario else ''}
+        for name, member in choices.items():
+            object.__setattr__(self, name, member)
         object.__setattr__(self, 'ball_edges', check_edges('ball_edges', self.ball_edges))
         object.__setattr__(self, 'goal_edges', check_edges('goal_edges', self.goal_edges))
         for name in ('alpha', 'alpha_end', 'gamma', 'epsilon_start', 'epsilon_end', 'init_gap'):
@@ -124,22 +128,10 @@ class LearnerArgs:
         given.update({name: tuple(given[name]) for name in TUPLE_FIELDS if name in given})
         return cls.for_task(**given) if task_defaults else cls(**given)
 
-    @property
-    def task_enum(self) -> Task:
-        return Task.parse(self.task)
-
     @classmethod
-    def for_task(cls, task: str = 'ball', **given) -> LearnerArgs:
+    def for_task(cls, task: Task | str = Task.BALL, **given) -> LearnerArgs:
         """Return ``task`` at its defaults (TASK_DEFAULTS) with the ``given`` fields on top."""
         return cls(task=task, **{**TASK_DEFAULTS.get(Task.parse(task), {}), **given})
-
-    @property
-    def target_enum(self) -> Target:
-        return Target.parse(self.target)
-
-    @property
-    def init_enum(self) -> Init:
-        return Init.parse(self.init)
 
     def epsilon(self, episode: int) -> float:
         """Linear schedule (cleanrl ``linear_schedule``) by episodes completed."""
@@ -168,7 +160,7 @@ def linear_schedule(start: float, end: float, duration: int, episode: int) -> fl
 # Defaults that differ by task (``pulltoy train --task T`` and LearnerArgs.for_task); the
 # measurements behind them are in docs/learning.md ("Ball-To-Goal").
 TASK_DEFAULTS: dict[Task, dict] = {
-    Task.BALL_TO_GOAL: {'target': Target.SWITCH.value, 'init': Init.SWITCHING.value,
+    Task.BALL_TO_GOAL: {'target': Target.SWITCH, 'init': Init.SWITCHING,
                         'alpha': 0.02, 'epsilon_start': 0.05, 'epsilon_end': 0.05,
                         'episodes': 40000, 'eval_every': 10000, 'eval_starts': 1000},
 }

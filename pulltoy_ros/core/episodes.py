@@ -39,16 +39,16 @@ class Problem:
     @classmethod
     def from_args(cls, args: LearnerArgs, world: WorldConfig | None = None) -> Problem:
         world = world or WorldConfig()
-        task = args.task_enum
-        switch = world.catch_distance if args.target_enum is Target.SWITCH else 0.0
-        return cls(args, world, task,
+        switch = world.catch_distance if args.target is Target.SWITCH else 0.0
+        return cls(args, world, args.task,
                    StateSpace(world, args.ball_edges, args.goal_edges, args.still_speed),
-                   ActionSet.make(args.actions, switch), Rewards(task, world, args.goal_reach))
+                   ActionSet.make(args.actions, switch),
+                   Rewards(args.task, world, args.goal_reach))
 
     @property
     def scenario(self) -> Scenario:
         """Where episodes start: ``LearnerArgs.scenario``, else the task's own."""
-        return Scenario.parse(self.args.scenario) if self.args.scenario else self.task.scenario
+        return self.args.scenario or self.task.scenario
 
     @property
     def table_shape(self) -> tuple[int, int]:

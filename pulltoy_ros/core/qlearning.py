@@ -159,10 +159,10 @@ class HeldActions:
 def initial_table(problem: Problem, rng: np.random.Generator) -> np.ndarray:
     """Zero table, or the Pulltoy-seeded one (module docstring), as LearnerArgs.init says."""
     table = np.zeros(problem.table_shape)
-    if problem.args.init_enum is Init.ZERO:
+    if problem.args.init is Init.ZERO:
         return table
     args = problem.args
-    switching = problem.args.init_enum is Init.SWITCHING
+    switching = problem.args.init is Init.SWITCHING
     policy = (switching_policy if switching else pulltoy_policy)(problem)
     run = play(problem, policy, args.init_episodes, rng)
     # Discounted return from every step, backwards; 0 past each world's episode end.

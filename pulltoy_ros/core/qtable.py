@@ -25,6 +25,7 @@ renames it over the target, so a crash never leaves half a file.
 from __future__ import annotations
 
 import dataclasses
+import enum
 import json
 from pathlib import Path
 from typing import Any
@@ -62,7 +63,10 @@ def trained_robot(meta: dict[str, Any]) -> str:
 
 
 def _plain(value):
-    return list(value) if isinstance(value, tuple) else value
+    """Return a field's value as JSON reads it back: a tuple as a list, a choice as its string."""
+    if isinstance(value, tuple):
+        return list(value)
+    return value.value if isinstance(value, enum.Enum) else value
 
 
 def save_table(path: str | Path, table: np.ndarray, args: LearnerArgs,

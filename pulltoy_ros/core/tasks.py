@@ -45,7 +45,7 @@ from pulltoy_ros.core.world import Scenario, STATE_SIZE, WorldConfig
 CRITERION_ANGLE = math.radians(30.0)
 
 
-class Task(enum.Enum):
+class Task(enum.StrEnum):
     """Names of the tasks."""
 
     BALL = 'ball'

@@ -217,7 +217,7 @@ class WorldConfig:
         return -self.half_length, 0.0
 
 
-class Scenario(enum.Enum):
+class Scenario(enum.StrEnum):
     """How :meth:`World.reset` places robot and ball."""
 
     RANDOM = 'random'          # robot and still ball anywhere, random heading

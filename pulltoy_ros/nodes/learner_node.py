@@ -30,6 +30,7 @@ its last angle again (a lockstep command lost to a dead or not yet matched sim).
 from __future__ import annotations
 
 import dataclasses
+import enum
 from pathlib import Path
 import time
 
@@ -70,7 +71,9 @@ def learner_parameters() -> dict[str, Param]:
         if field.name in TRAINER_ONLY:
             continue
         default = getattr(LEARNER_DEFAULTS, field.name)
-        if isinstance(default, tuple):
+        if isinstance(default, enum.Enum):  # a choice field: declared as its plain string
+            default = default.value
+        elif isinstance(default, tuple):
             default = [float(v) for v in default]
         if isinstance(default, float):
             check = non_negative_finite

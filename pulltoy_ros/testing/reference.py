@@ -38,7 +38,7 @@ def lockstep_reference(args: LearnerArgs, episodes: int, sim_seed: int = 0,
     config = config or WorldConfig()
     world = World(config)
     rng = np.random.default_rng(sim_seed)
-    scenario = args.task_enum.scenario
+    scenario = args.task.scenario
     agent = Agent(args, config, mode=mode)
     period_ns = round(config.control_period * 1e9)
     stamp = 0

@@ -57,7 +57,9 @@ def add_learner_arguments(parser: argparse.ArgumentParser) -> None:
             parser.add_argument(flag, type=float, nargs='+', default=argparse.SUPPRESS,
                                 help=help_text)
         else:
-            parser.add_argument(flag, type=hint, default=argparse.SUPPRESS, help=help_text,
+            # A choice flag stays a string: argparse names the choices of a bad one.
+            kind = str if field.name in CHOICES else hint
+            parser.add_argument(flag, type=kind, default=argparse.SUPPRESS, help=help_text,
                                 choices=CHOICES.get(field.name))
 
 

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import dataclasses
 
-from pulltoy_ros.core.args import LearnerArgs, TASK_DEFAULTS
+from pulltoy_ros.core.actions import ActionKind
+from pulltoy_ros.core.args import Init, LearnerArgs, Target, TASK_DEFAULTS
 from pulltoy_ros.core.errors import ConfigError
 from pulltoy_ros.core.tasks import Task
+from pulltoy_ros.core.world import Scenario
 import pytest
 
 
@@ -36,3 +38,17 @@ def test_task_defaults_apply_only_when_asked_and_only_to_fields_not_given():
 def test_a_bad_value_is_refused_by_name():
     with pytest.raises(ConfigError, match=r'LearnerArgs\.gamma must be in \[0, 1\], got 2\.0'):
         LearnerArgs.from_mapping({'gamma': 2.0})
+
+
+def test_the_choice_fields_hold_members_that_equal_their_strings():
+    args = LearnerArgs(task='ball_to_goal', actions='even', target='switch', init='zero',
+                       scenario='moving_ball')
+    assert (args.task, args.actions, args.target, args.init, args.scenario) == (
+        Task.BALL_TO_GOAL, ActionKind.EVEN, Target.SWITCH, Init.ZERO, Scenario.MOVING_BALL)
+    assert args.task is Task.BALL_TO_GOAL and args.task == 'ball_to_goal'
+    assert LearnerArgs().scenario == ''  # the task's own
+
+
+def test_an_unknown_choice_is_refused_naming_the_choices():
+    with pytest.raises(ConfigError, match="unknown action set 'coarse'; choose one of uneven"):
+        LearnerArgs(actions='coarse')

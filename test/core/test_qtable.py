@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 from pathlib import Path
 
@@ -31,6 +32,19 @@ def test_round_trip_keeps_table_and_metadata(tmp_path: Path):
     assert meta['hyper']['alpha'] == 0.3 and meta['episodes'] == 42
     assert meta['robot'] == 'vss'
     assert args_from_metadata(path, meta) == ARGS
+
+
+def test_the_metadata_of_a_saved_table_has_not_changed(tmp_path: Path):
+    # The SHA-1 of the metadata string, computed on main at e29053c, when LearnerArgs'
+    # choice fields were still plain strings: the enums must write the same bytes.
+    args = LearnerArgs(task='defense', actions='fine', target='switch', init='zero',
+                       scenario='random')
+    path = tmp_path / 'q.npz'
+    save_table(path, np.zeros((32, 11520)), args, episodes=7)
+    with np.load(path) as data:
+        meta = str(data['metadata'])
+    assert '"task": "defense"' in meta and '"scenario": "random"' in meta
+    assert hashlib.sha1(meta.encode()).hexdigest() == '1e1930ce55b7a6d69ed3650e65872879a5417915'
 
 
 def test_a_table_of_another_robot_is_refused_by_name_unless_allowed(tmp_path: Path):

@@ -120,7 +120,7 @@ def test_n_vector_worlds_equal_n_single_envs_from_the_same_seeds_bit_for_bit(tas
 def test_observations_stay_in_the_space_and_truncation_comes_at_the_time_limit(env_id, task):
     envs = gymnasium.make_vec(env_id, num_envs=128, vectorization_mode='vector_entry_point',
                               action='wheels')
-    limit = round(LearnerArgs(task=task).task_enum.time_limit / (1 / 40))
+    limit = round(LearnerArgs(task=task).task.time_limit / (1 / 40))
     envs.action_space.seed(2)
     observations, _ = envs.reset(seed=2)
     steps = np.zeros(envs.num_envs, dtype=int)

@@ -53,6 +53,19 @@ def test_a_grid_expands_to_every_combination_times_every_seed_in_spec_order():
     assert spec.thresholds_of('offense') == (0.4,)
 
 
+def test_the_run_ids_of_a_fixed_spec_have_not_changed():
+    # Computed on main at e29053c, when LearnerArgs' choice fields were still plain strings:
+    # the enums must leave json.dumps(options), so the digest, as it was (a changed id
+    # would make a resumed sweep train every run again).
+    spec = build_spec({'seeds': [1, 2], 'grid': [
+        {'task': 'offense'},
+        {'task': 'ball_to_goal', 'actions': 'even', 'target': 'switch', 'init': 'zero',
+         'scenario': 'moving_ball'}]}, 'fixed')
+    assert [run.name for run in spec.runs] == [
+        'offense-uneven-pulltoy-s1-25a4e37e01', 'offense-uneven-pulltoy-s2-631a4d720a',
+        'ball_to_goal-even-zero-s1-b696988651', 'ball_to_goal-even-zero-s2-ed9cc8dcd0']
+
+
 def test_the_same_settings_give_the_same_run_id_whatever_the_spec_layout():
     one = build_spec({'seeds': [3], 'common': {'task': 'offense'}, 'grid': {'alpha': 0.1}}, 'a')
     two = build_spec({'seeds': [3], 'grid': {'alpha': [0.1], 'task': ['offense']}}, 'b')
