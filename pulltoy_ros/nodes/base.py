@@ -100,7 +100,7 @@ def run(node_factories: Sequence[Callable[[], Node]], args: list[str] | None = N
         for node in reversed(nodes):
             node.destroy_node()
         rclpy.try_shutdown()
-        workarounds.ignore_stop_signals()  # try_shutdown put rclpy's handlers back
+        workarounds.ignore_stop_signals()  # in case shutdown put rclpy's handlers back
     return code
 
 
