@@ -51,6 +51,7 @@ from pulltoy_ros.nodes.base import (
     Param, ParameterNode, steady_clock, STREAM_QOS, WARN_PERIOD, world_config,
     world_config_reason, world_parameters)
 from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.task import Future
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
@@ -110,6 +111,25 @@ def frame_reason(data: bytes, topic: str) -> str | None:
     return f'{topic} has frame_id {cdr.header_frame_id(data)!r}, expected {FIELD_FRAME!r}'
 
 
+@dataclasses.dataclass(slots=True)
+class LearnerLoop:
+    """What the learner keeps between callbacks: the latest odometry, the reset handshake."""
+
+    # Serialized Odometry (raw subscriptions: decoding two rclpy messages per step cost
+    # more than the agent's step); msgs.cdr reads the few fields used.
+    robot: bytes | None = None
+    ball: bytes | None = None
+    goal_known: bool = False
+    last_stamp: int = -1         # ns, of the last state acted on
+    min_stamp: int = 0           # ns: a state stamped before it is older than the last reset
+    awaiting_reset: bool = False
+    reset_future: Future | None = None
+    reset_sent: float = 0.0      # time.monotonic() of the pending reset request
+    state_time: float = dataclasses.field(default_factory=time.monotonic)  # of the last state
+    last_angle: float = 0.0      # phi_f last published
+    done_episodes: int = 0       # finished since start-up (what ``episodes`` limits)
+
+
 class LearnerNode(ParameterNode):
     """Odometry in, angle out, Q-learning in between; see the module docstring."""
 
@@ -130,19 +150,7 @@ class LearnerNode(ParameterNode):
         self.world = world_config(self.values)
         self.bounds = state_bounds(self.world)
         self.agent = self._make_agent()
-        # Serialized Odometry (raw subscriptions: decoding two rclpy messages per step
-        # cost more than the agent's step); msgs.cdr reads the few fields used.
-        self.robot: bytes | None = None
-        self.ball: bytes | None = None
-        self.goal_known = False
-        self.last_stamp = -1
-        self.min_stamp = 0
-        self.awaiting_reset = False
-        self.reset_future = None
-        self.reset_sent = 0.0  # time.monotonic() of the pending reset request
-        self.state_time = time.monotonic()  # of the last state acted on
-        self.last_angle = 0.0
-        self.done_episodes = 0
+        self.loop = LearnerLoop()
         self.angle_pub = HeldPublisher(self, Float64, 'pulltoy/angle')
         self.reward_pub = self.create_publisher(Float64, 'learner/reward', STREAM_QOS)
         self.episode_pub = self.create_publisher(DiagnosticStatus, 'learner/episode', STREAM_QOS)
@@ -175,7 +183,7 @@ class LearnerNode(ParameterNode):
 
     def on_goal(self, msg: PoseStamped) -> None:
         if self._check_goal(msg, self.world.opponent_goal, 'goal/pose'):
-            self.goal_known = True
+            self.loop.goal_known = True
             self.try_step()
 
     def on_own_goal(self, msg: PoseStamped) -> None:
@@ -198,43 +206,44 @@ class LearnerNode(ParameterNode):
         return True
 
     def on_robot(self, data: bytes) -> None:
-        self.robot = data
+        self.loop.robot = data
         self.try_step()
 
     def on_ball(self, data: bytes) -> None:
-        self.ball = data
+        self.loop.ball = data
         self.try_step()
 
     # -- stepping ---------------------------------------------------------------------
 
     def try_step(self) -> None:
         """Act on the odometry pair if it is complete, new, and of the running episode."""
-        if self.robot is None or self.ball is None or not self.goal_known:
+        loop = self.loop
+        if loop.robot is None or loop.ball is None or not loop.goal_known:
             return
         try:
-            stamp = cdr.odometry_stamp(self.robot)
-            paired = stamp == cdr.odometry_stamp(self.ball)
+            stamp = cdr.odometry_stamp(loop.robot)
+            paired = stamp == cdr.odometry_stamp(loop.ball)
         except MessageError as error:
             self.get_logger().warning(f'odometry ignored: {error}',
                                       throttle_duration_sec=WARN_PERIOD)
             return
-        if paired and stamp < self.last_stamp and not self.finished:
+        if paired and stamp < loop.last_stamp and not self.finished:
             self.get_logger().warning(
-                f'odometry stamped {stamp} ns, before the last state ({self.last_stamp} ns): '
+                f'odometry stamped {stamp} ns, before the last state ({loop.last_stamp} ns): '
                 'sim time went back (a restarted sim?); dropping the episode in flight and '
                 'starting over from this state', throttle_duration_sec=WARN_PERIOD)
             self.start_over()
-        if (self.awaiting_reset or not paired
-                or stamp <= self.last_stamp or stamp < self.min_stamp or self.finished):
+        if (loop.awaiting_reset or not paired
+                or stamp <= loop.last_stamp or stamp < loop.min_stamp or self.finished):
             return
-        self.last_stamp = stamp
-        self.state_time = time.monotonic()
+        loop.last_stamp = stamp
+        loop.state_time = time.monotonic()
         try:
-            state = self._state()
+            state = self._state(loop.robot, loop.ball)
         except ValueError as error:
             self.get_logger().warning(f'holding the last angle: {error}',
                                       throttle_duration_sec=WARN_PERIOD)
-            self.angle_pub.publish(Float64(data=self.last_angle))
+            self.angle_pub.publish(Float64(data=loop.last_angle))
             return
         result = self.agent.step(state)
         if self.reward_pub.get_subscription_count():  # nobody listening: skip the work
@@ -242,15 +251,15 @@ class LearnerNode(ParameterNode):
         if result.done:
             self.end_episode()
         else:
-            self.last_angle = result.angle
+            loop.last_angle = result.angle
             self.angle_pub.publish(Float64(data=result.angle))
 
-    def _state(self) -> np.ndarray:
-        """Return the state of the odometry pair; ValueError if it cannot come from the sim."""
-        reason = frame_reason(self.robot, 'robot/odom') or frame_reason(self.ball, 'ball/odom')
+    def _state(self, robot: bytes, ball: bytes) -> np.ndarray:
+        """Return the state of an odometry pair; ValueError if it cannot come from the sim."""
+        reason = frame_reason(robot, 'robot/odom') or frame_reason(ball, 'ball/odom')
         if reason:
             raise ValueError(reason)
-        state = cdr_to_state(self.robot, self.ball, self.world)
+        state = cdr_to_state(robot, ball, self.world)
         reason = implausible(state, self.bounds)
         if reason:
             raise ValueError(reason)
@@ -259,72 +268,74 @@ class LearnerNode(ParameterNode):
     def start_over(self) -> None:
         """Forget the episode in flight and any pending reset (sim time went back)."""
         self.agent.abandon()
-        if self.reset_future is not None:
-            self.reset_client.remove_pending_request(self.reset_future)
-            self.reset_future = None
-        self.awaiting_reset = False
-        self.last_stamp = -1
-        self.min_stamp = 0
+        loop = self.loop
+        if loop.reset_future is not None:
+            self.reset_client.remove_pending_request(loop.reset_future)
+            loop.reset_future = None
+        loop.awaiting_reset = False
+        loop.last_stamp = -1
+        loop.min_stamp = 0
 
     def on_wait_timer(self) -> None:
         """Say what the learner waits for; ask ``reset`` again if its answer is late."""
-        age = time.monotonic() - self.state_time
+        loop = self.loop
+        age = time.monotonic() - loop.state_time
         if self.finished or age < WAIT_PERIOD:
             return
         publishers = self.robot_sub.get_publisher_count()
-        if not self.goal_known:
+        if not loop.goal_known:
             what = 'goal/pose'
-        elif self.awaiting_reset:
+        elif loop.awaiting_reset:
             what = 'the answer of reset'
         else:
             what = 'the next robot/odom and ball/odom'
         self.get_logger().warning(f'waiting for the sim: no new state for {age:.1f} s, '
                                   f'waiting for {what} ({publishers} robot/odom publisher(s))')
-        late = time.monotonic() - self.reset_sent >= WAIT_PERIOD
-        if self.awaiting_reset and late and self.reset_client.service_is_ready():
+        late = time.monotonic() - loop.reset_sent >= WAIT_PERIOD
+        if loop.awaiting_reset and late and self.reset_client.service_is_ready():
             self.get_logger().warning('asking reset again')
             self.request_reset()
-        elif self.goal_known and not self.awaiting_reset and self.last_stamp >= 0:
+        elif loop.goal_known and not loop.awaiting_reset and loop.last_stamp >= 0:
             # The command may have gone to a sim that died (or to a new one not matched
             # yet): a lockstep loop stalls for good without it. A paused sim holds one.
-            self.get_logger().warning(f'sending the last angle {self.last_angle!r} again')
-            self.angle_pub.publish(Float64(data=self.last_angle))
+            self.get_logger().warning(f'sending the last angle {loop.last_angle!r} again')
+            self.angle_pub.publish(Float64(data=loop.last_angle))
 
     def request_reset(self) -> None:
-        if self.reset_future is not None:
-            self.reset_client.remove_pending_request(self.reset_future)
-        self.reset_sent = time.monotonic()
-        self.reset_future = self.reset_client.call_async(Trigger.Request())
-        self.reset_future.add_done_callback(self.on_reset_done)
+        if self.loop.reset_future is not None:
+            self.reset_client.remove_pending_request(self.loop.reset_future)
+        self.loop.reset_sent = time.monotonic()
+        self.loop.reset_future = self.reset_client.call_async(Trigger.Request())
+        self.loop.reset_future.add_done_callback(self.on_reset_done)
 
     @property
     def finished(self) -> bool:
-        return 0 < self.values['episodes'] <= self.done_episodes
+        return 0 < self.values['episodes'] <= self.loop.done_episodes
 
     def end_episode(self) -> None:
-        self.done_episodes += 1
+        self.loop.done_episodes += 1
         self.episode_pub.publish(self.episode_status())
         every = self.values['save_every']
         if every and self.agent.episodes % every == 0:
             self.save()
         if self.finished:
-            self.get_logger().info(f'{self.done_episodes} episodes done; idle')
+            self.get_logger().info(f'{self.loop.done_episodes} episodes done; idle')
             self.save()
             return
-        self.awaiting_reset = True
+        self.loop.awaiting_reset = True
         if not self.reset_client.service_is_ready():
             self.get_logger().warning('reset service not available; waiting for it',
                                       throttle_duration_sec=WARN_PERIOD)
         self.request_reset()
 
     def on_reset_done(self, future) -> None:
-        if future is not self.reset_future:
+        if future is not self.loop.reset_future:
             return  # answer to a request given up on
-        self.reset_future = None
+        self.loop.reset_future = None
         response = future.result()
         stamp = reset_stamp(response.message)
-        self.min_stamp = self.last_stamp + 1 if stamp is None else stamp
-        self.awaiting_reset = False
+        self.loop.min_stamp = self.loop.last_stamp + 1 if stamp is None else stamp
+        self.loop.awaiting_reset = False
         self.try_step()
 
     def episode_status(self) -> DiagnosticStatus:

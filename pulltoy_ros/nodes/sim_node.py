@@ -20,6 +20,7 @@ its message, so a learner can tell it from older states.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 from geometry_msgs.msg import PoseStamped, Twist
@@ -34,6 +35,7 @@ from pulltoy_ros.nodes.base import (
     positive_finite, steady_clock, STREAM_QOS, WARN_PERIOD, world_config,
     world_config_reason, world_parameters)
 from pulltoy_ros.nodes.markers import field_markers, update_markers
+from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool, Trigger
 from visualization_msgs.msg import MarkerArray
@@ -43,6 +45,24 @@ MATCH_POLL = 0.02  # s between checks for the lockstep peers
 # WAIT_PERIOD, so that a copy goes to a lost peer, hardly ever to a slow one
 RESEND_PERIOD = 2.0
 SPEED_TOLERANCE = 1e-9  # relative; a limited command converted back and forth may round up
+
+
+@dataclasses.dataclass(slots=True)
+class SimLoop:
+    """What the sim keeps between callbacks: sim time, the command, the lockstep handshake."""
+
+    command_time: Time                         # node clock at the last cmd_vel
+    paused: bool = False
+    sim_ns: int = 0                            # every stamp: steps * control_period
+    episode: int = 0                           # resets served
+    command: tuple[float, float] = (0.0, 0.0)  # wheel speeds (m/s) the step timer applies
+    pending_command: tuple[float, float] | None = None  # a lockstep cmd_vel held by a pause
+    next_marker_ns: int = 0                    # sim time of the next field/markers
+    # The lockstep start state (check_peers):
+    peers_matched: bool = False
+    listeners: int = 0          # matched odometry subscribers at the last check
+    peer_joined: bool = False   # a peer (re)appeared since the state was last sent for it
+    start_sent: float | None = None  # monotonic s of a start state not answered yet
 
 
 class SimNode(ParameterNode):
@@ -72,18 +92,10 @@ class SimNode(ParameterNode):
         super().__init__('sim_node', **kwargs)
         self.world = World(world_config(self.values))
         self.rng = np.random.default_rng(self.values['seed'])
-        self.sim_ns = 0
-        self.episode = 0
-        self.paused = self.values['start_paused']
-        self.command = (0.0, 0.0)
-        self.command_time = self.get_clock().now()
-        self.pending_command: tuple[float, float] | None = None
-        self.next_marker_ns = 0
-        self.peers_matched = False
-        self.listeners = 0  # matched odometry subscribers at the last check
-        self.peer_joined = False  # a peer (re)appeared since the state was last sent for it
-        self.start_sent: float | None = None  # monotonic s of a start state not answered yet
+        self.loop = SimLoop(command_time=self.get_clock().now(),
+                            paused=self.values['start_paused'])
         self._start_episode()
+        self.markers = field_markers(self.world.config)
         self.robot_pub = self.create_publisher(Odometry, 'robot/odom', STREAM_QOS)
         self.ball_pub = self.create_publisher(Odometry, 'ball/odom', STREAM_QOS)
         self.goal_pub = self.create_publisher(PoseStamped, 'goal/pose',
@@ -92,7 +104,6 @@ class SimNode(ParameterNode):
                                                   LATCHED_QOS)
         self.clock_pub = self.create_publisher(Clock, '/clock', STREAM_QOS)
         self.marker_pub = self.create_publisher(MarkerArray, 'field/markers', STREAM_QOS)
-        self.markers = field_markers(self.world.config)
         self.cmd_sub = self.create_subscription(Twist, 'cmd_vel', self.on_cmd_vel, STREAM_QOS)
         self.reset_srv = self.create_service(Trigger, 'reset', self.on_reset)
         self.pause_srv = self.create_service(SetBool, 'pause', self.on_pause)
@@ -110,33 +121,34 @@ class SimNode(ParameterNode):
 
     def step(self, v_right: float, v_left: float) -> None:
         self.world.step(v_right, v_left)
-        self.sim_ns += self.period_ns
+        self.loop.sim_ns += self.period_ns
         self.publish_state()
 
     def publish_state(self) -> None:
         # Serialized by hand (msgs.cdr): rclpy message objects cost more than the step.
-        robot, ball = state_to_cdr(self.world.state[:, 0], self.world.config, self.sim_ns)
+        loop = self.loop
+        robot, ball = state_to_cdr(self.world.state[:, 0], self.world.config, loop.sim_ns)
         self.robot_pub.publish(robot)
         self.ball_pub.publish(ball)
         # Unheard topics are skipped: rclpy would serialize them for nobody.
         if self.values['publish_clock'] and self.clock_pub.get_subscription_count():
-            self.clock_pub.publish(Clock(clock=time_msg(self.sim_ns)))
-        if (self.marker_period_ns and self.sim_ns >= self.next_marker_ns
+            self.clock_pub.publish(Clock(clock=time_msg(loop.sim_ns)))
+        if (self.marker_period_ns and loop.sim_ns >= loop.next_marker_ns
                 and self.marker_pub.get_subscription_count()):
-            self.next_marker_ns = self.sim_ns + self.marker_period_ns
+            loop.next_marker_ns = loop.sim_ns + self.marker_period_ns
             self.marker_pub.publish(update_markers(self.markers, self.world.state[:, 0],
-                                                   time_msg(self.sim_ns)))
+                                                   time_msg(loop.sim_ns)))
 
     def publish_goals(self) -> None:
-        self.goal_pub.publish(goal_pose(self.world.config.opponent_goal, self.sim_ns))
-        self.own_goal_pub.publish(goal_pose(self.world.config.own_goal, self.sim_ns))
+        self.goal_pub.publish(goal_pose(self.world.config.opponent_goal, self.loop.sim_ns))
+        self.own_goal_pub.publish(goal_pose(self.world.config.own_goal, self.loop.sim_ns))
 
     def on_timer(self) -> None:
-        if self.paused:
+        if self.loop.paused:
             return
         timeout = self.values['cmd_timeout']
-        age = (self.get_clock().now() - self.command_time).nanoseconds * 1e-9
-        self.step(*((0.0, 0.0) if timeout and age > timeout else self.command))
+        age = (self.get_clock().now() - self.loop.command_time).nanoseconds * 1e-9
+        self.step(*((0.0, 0.0) if timeout and age > timeout else self.loop.command))
 
     def check_peers(self) -> None:
         """
@@ -151,21 +163,22 @@ class SimNode(ParameterNode):
         edge is kept for after resuming: a learner that replaces a dead one during a pause,
         as the dead one's lease runs out, leaves the count where it was.
         """
+        loop = self.loop
         listeners = min(self.robot_pub.get_subscription_count(),
                         self.ball_pub.get_subscription_count())
         matched = (listeners >= self.values['lockstep_subscribers']
                    and self.cmd_sub.get_publisher_count() > 0)
-        self.peer_joined |= not self.peers_matched or listeners > self.listeners
-        self.peers_matched = matched
-        self.listeners = listeners
-        if self.paused:
+        loop.peer_joined |= not loop.peers_matched or listeners > loop.listeners
+        loop.peers_matched = matched
+        loop.listeners = listeners
+        if loop.paused:
             return
-        unanswered = (self.start_sent is not None
-                      and time.monotonic() - self.start_sent >= RESEND_PERIOD)
-        if matched and self.values['lockstep'] and (self.peer_joined or unanswered):
+        unanswered = (loop.start_sent is not None
+                      and time.monotonic() - loop.start_sent >= RESEND_PERIOD)
+        if matched and self.values['lockstep'] and (loop.peer_joined or unanswered):
             self.publish_state()
-            self.start_sent = time.monotonic()
-            self.peer_joined = False
+            loop.start_sent = time.monotonic()
+            loop.peer_joined = False
 
     # -- callbacks --------------------------------------------------------------------
 
@@ -185,34 +198,37 @@ class SimNode(ParameterNode):
                 f'{config.max_wheel_speed}: the world scales them down (ratio kept)',
                 throttle_duration_sec=WARN_PERIOD)
         command = (float(wheels[0]), float(wheels[1]))
-        self.command = command
-        self.command_time = self.get_clock().now()
+        loop = self.loop
+        loop.command = command
+        loop.command_time = self.get_clock().now()
         if self.values['lockstep']:
-            self.start_sent = None  # answered
-            if self.paused:
-                self.pending_command = command
+            loop.start_sent = None  # answered
+            if loop.paused:
+                loop.pending_command = command
             else:
                 self.step(*command)
 
     def on_reset(self, request: Trigger.Request, response: Trigger.Response):
-        self.episode += 1
-        self.start_sent = None  # answered; the new start goes to a learner that asked
+        loop = self.loop
+        loop.episode += 1
+        loop.start_sent = None  # answered; the new start goes to a learner that asked
         self._start_episode()
-        self.command = (0.0, 0.0)
-        self.pending_command = None
-        self.sim_ns += self.period_ns  # keeps stamps unique: the start is a new state
+        loop.command = (0.0, 0.0)
+        loop.pending_command = None
+        loop.sim_ns += self.period_ns  # keeps stamps unique: the start is a new state
         self.publish_state()
         response.success = True
-        response.message = reset_message(self.episode, self.sim_ns)
+        response.message = reset_message(loop.episode, loop.sim_ns)
         return response
 
     def on_pause(self, request: SetBool.Request, response: SetBool.Response):
-        self.paused = bool(request.data)
-        if not self.paused and self.pending_command is not None:
-            command, self.pending_command = self.pending_command, None
+        loop = self.loop
+        loop.paused = bool(request.data)
+        if not loop.paused and loop.pending_command is not None:
+            command, loop.pending_command = loop.pending_command, None
             self.step(*command)
         response.success = True
-        response.message = 'paused' if self.paused else 'running'
+        response.message = 'paused' if loop.paused else 'running'
         return response
 
     # -- parameters -------------------------------------------------------------------
@@ -242,8 +258,8 @@ class SimNode(ParameterNode):
             if not self.values['lockstep']:
                 self.step_timer = self.create_timer(self.world.config.control_period,
                                                     self.on_timer, clock=steady_clock())
-            self.peers_matched = False
-            self.start_sent = None
+            self.loop.peers_matched = False
+            self.loop.start_sent = None
 
 
 main = main_of(SimNode)
