@@ -17,6 +17,7 @@ from __future__ import annotations
 from collections import abc
 import dataclasses
 import faulthandler
+import gc
 import math
 import signal
 import sys
@@ -107,6 +108,10 @@ def run(node_factories: Sequence[Callable[[], Node]], args: list[str] | None = N
         executor.shutdown()
         for node in reversed(nodes):
             node.destroy_node()
+        # A node whose constructor raised is not in ``nodes``: its callbacks hold it in a
+        # reference cycle, so only the cyclic collector frees it and its rcl handles. Do
+        # that now, while the context lives, not at some later allocation or at exit.
+        gc.collect()
         rclpy.try_shutdown()
         workarounds.ignore_stop_signals()  # in case shutdown put rclpy's handlers back
     return code

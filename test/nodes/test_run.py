@@ -39,3 +39,31 @@ def test_a_stop_while_the_nodes_are_being_built_exits_0_without_a_traceback(ros_
                             timeout=120, env=ros_graph.env)
     assert 'Traceback' not in result.stderr, result.stderr
     assert result.returncode == 0, result.stderr
+
+
+def test_a_node_whose_constructor_raised_is_freed_before_rclpy_shuts_down(ros_graph):
+    # Its callbacks hold it in a reference cycle: without a collection, its rcl handles
+    # would outlive the context (a clean-clone run once hung there after "refused to start").
+    probe = ('import gc, sys, weakref\n'
+             'import rclpy\n'
+             'from pulltoy_ros.core.errors import ConfigError\n'
+             'from pulltoy_ros.nodes import base\n'
+             'from pulltoy_ros.nodes.pulltoy_node import PulltoyNode\n'
+             'gc.disable()\n'  # as if no allocation triggered the collector in time
+             'half_built = []\n'
+             'class RefusingNode(PulltoyNode):\n'
+             '    def __init__(self):\n'
+             '        super().__init__()\n'
+             '        half_built.append(weakref.ref(self))\n'
+             "        raise ConfigError('refused on purpose')\n"
+             'try_shutdown = rclpy.try_shutdown\n'
+             'def reporting_try_shutdown(*args, **kwargs):\n'
+             "    print('alive at shutdown:', half_built[0]() is not None, flush=True)\n"
+             '    return try_shutdown(*args, **kwargs)\n'
+             'base.rclpy.try_shutdown = reporting_try_shutdown\n'
+             "sys.exit(base.run([RefusingNode], ['prog']))\n")
+    result = subprocess.run([sys.executable, '-c', probe], capture_output=True, text=True,
+                            timeout=120, env=ros_graph.env)
+    assert result.returncode == 2, result.stderr
+    assert 'refused to start: refused on purpose' in result.stderr
+    assert 'alive at shutdown: False' in result.stdout, result.stdout + result.stderr
