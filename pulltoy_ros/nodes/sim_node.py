@@ -177,6 +177,9 @@ class SimNode(ParameterNode):
                       and time.monotonic() - loop.start_sent >= RESEND_PERIOD)
         if matched and self.values['lockstep'] and (loop.peer_joined or unanswered):
             self.publish_state()
+            self.get_logger().info(
+                f'lockstep: state at {loop.sim_ns} ns sent to {listeners} odometry readers'
+                + (' again: no cmd_vel answered it' if unanswered else ''))
             loop.start_sent = time.monotonic()
             loop.peer_joined = False
 

@@ -158,6 +158,10 @@ def recorded_start(graph, episodes, recorder, bag) -> tuple[list[int], int]:
     steps = sum(int(v.value) for e in episodes.messages for v in e.values if v.key == 'steps')
     recorder.interrupt(signal.SIGINT)
     assert recorder.popen.wait(15) == 0, recorder.log()
+    # The logs say when the sim sent which state to how many readers, and what the
+    # recorder subscribed to.
+    assert '/robot/odom' in recorded(bag), '\n'.join(
+        f'--- {process.name}:\n{process.log()}' for process in graph.processes)
     with BagReader(bag) as reader:
         stamps = sorted({cdr.odometry_stamp(data)
                          for _, _, _, data in reader.messages(['/robot/odom'])})
