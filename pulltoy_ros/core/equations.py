@@ -255,7 +255,7 @@ def step(c: WorldConfig, state, command_right: float, command_left: float, score
             v_right, v_left = mean + half_difference, mean - half_difference
         linear = (v_right + v_left) / 2.0
         angular = (v_right - v_left) / c.wheel_separation
-        # Along the heading of the middle of the substep (exact for a constant twist's chord).
+        # The substep's arc length along the heading of its middle (its chord's direction).
         mid_heading = heading + angular * h / 2.0
         x += linear * h * math.cos(mid_heading)
         y += linear * h * math.sin(mid_heading)
