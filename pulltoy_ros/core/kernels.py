@@ -1,6 +1,10 @@
 """
 The compiled core: world step, observation, rewards and Q-learning as loops over worlds.
 
+This is the fast path. The plain reference it must agree with, one world written as the
+equations read, is :mod:`pulltoy_ros.core.equations`; ``test/core/test_equations.py``
+pins the two together.
+
 Every function here is ``numba.njit(cache=True)`` without ``fastmath``: the loops do the
 IEEE operations written, in the order written, so a world gives the same bits alone or in
 a batch, and a run is the same run on every call. They take plain arrays and numbers
