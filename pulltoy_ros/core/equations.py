@@ -238,8 +238,8 @@ def step(c: WorldConfig, state, command_right: float, command_left: float, score
     target_left = command_left / scale
     h = c.control_period / c.substeps
     max_change = c.max_wheel_accel * h  # inf: instant wheels
+    turn_limit = c.max_turn_rate * c.wheel_separation  # on v_right - v_left; inf: none
     heading = yaw
-    turned = 0.0
     robot = (x, y, v_right, v_left)
     ball = (ball_x, ball_y, ball_vx, ball_vy)
     for _ in range(c.substeps):
@@ -248,7 +248,6 @@ def step(c: WorldConfig, state, command_right: float, command_left: float, score
         v_right = clip(target_right, v_right - max_change, v_right + max_change)
         v_left = clip(target_left, v_left - max_change, v_left + max_change)
         # Spinning faster than max_turn_rate the tyres slip: the speeds close on their mean.
-        turn_limit = c.max_turn_rate * c.wheel_separation
         if abs(v_right - v_left) > turn_limit:
             mean = (v_right + v_left) / 2.0
             half_difference = math.copysign(turn_limit / 2.0, v_right - v_left)
@@ -260,7 +259,6 @@ def step(c: WorldConfig, state, command_right: float, command_left: float, score
         x += linear * h * math.cos(mid_heading)
         y += linear * h * math.sin(mid_heading)
         heading += angular * h
-        turned += angular * h
         x, y = hold_robot(c, x, y, heading)
         robot = (x, y, v_right, v_left)
         ball = roll_ball(c, ball, h)
@@ -272,7 +270,7 @@ def step(c: WorldConfig, state, command_right: float, command_left: float, score
             if touched:
                 robot = (*hold_robot(c, robot[0], robot[1], heading), robot[2], robot[3])
     x, y, v_right, v_left = robot
-    return (x, y, wrap(yaw + turned), v_right, v_left, *ball), scored
+    return (x, y, wrap(heading), v_right, v_left, *ball), scored
 
 
 # -- the control laws -----------------------------------------------------------------------
