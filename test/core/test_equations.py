@@ -7,7 +7,7 @@ same state: contacts make long runs diverge chaotically, so the world step is co
 control period at a time, and only contact-free runs as trajectories. The tolerance is
 1e-9 (absolute and relative): the two differ by rounding only (the kernel's rotation-carried
 heading and Taylor half-turn, sqrt against hypot, the order of products), which the
-comparisons show to stay below 1e-13. A perturbed constant in the reference breaks the
+comparisons show to stay below 1e-12. A perturbed constant in the reference breaks the
 agreement, so it is not true by construction.
 """
 
