@@ -12,7 +12,9 @@ Lockstep speed of the node graph, next to a bare 3-hop DDS ring, in one run.
   floor of this graph (target: graph >= 0.8x skeleton);
 - graph: sim_node + pulltoy_node + learner_node as 3 processes, lockstep ``ball`` training,
   steps/s including the resets (reset service) between episodes;
-- composed: the same three nodes in one process on one executor (target >= 10,000 steps/s);
+- composed skeleton: the skeleton's three nodes in one process on one executor, the floor
+  of the composed graph;
+- composed: the same three nodes in one process on one executor (target >= 5,000 steps/s);
 - discovery: from starting the processes to the first step of the loop (median, worst);
 - the per-step cost of each piece of the chain in-process (where the time goes).
 
@@ -29,6 +31,7 @@ import time
 RING_SIZE = 3
 RING_WARMUP = 200
 SKELETON_ROLES = ('sim', 'learner', 'pulltoy')
+COMPOSED_SKELETON = 'composed'  # the three roles in one process
 
 
 def ring_member(index: int, rounds: int) -> None:
@@ -61,11 +64,16 @@ def ring_member(index: int, rounds: int) -> None:
             executor, lambda: (out.get_subscription_count() > 0
                                and node.count_publishers('ring/hop0') > 0),
             lambda: out.publish(Twist()), lambda: laps[0] > 0, times, 'RING_RATE', rounds)
-    spin_member(node, executor, lead if index == 0 else None)
+    spin_member([node], executor, lead if index == 0 else None)
 
 
 def skeleton_member(role: str, rounds: int) -> None:
-    """One process of the skeleton graph; ``sim`` starts the loop and times ``rounds`` steps."""
+    """
+    One process of the skeleton graph; ``sim`` starts the loop and times ``rounds`` steps.
+
+    ``composed``: the three roles as three nodes on one executor in this process, the
+    floor of the composed graph.
+    """
     from geometry_msgs.msg import Twist
     from nav_msgs.msg import Odometry
     import numpy as np
@@ -78,51 +86,55 @@ def skeleton_member(role: str, rounds: int) -> None:
     from pulltoy_ros.msgs.convert import state_to_cdr
 
     rclpy.init()
-    node = rclpy.create_node(f'skeleton_{role}')
     executor = EventsExecutor()
-    executor.add_node(node)
+    nodes = []
     steps = [0]
     times: list[float] = []
-    if role == 'sim':
-        robot, ball = state_to_cdr(np.zeros(STATE_SIZE), WorldConfig(), 0)
-        robot_pub = node.create_publisher(Odometry, 'robot/odom', STREAM_QOS)
-        ball_pub = node.create_publisher(Odometry, 'ball/odom', STREAM_QOS)
+    for name in SKELETON_ROLES if role == COMPOSED_SKELETON else (role,):
+        node = rclpy.create_node(f'skeleton_{name}')
+        executor.add_node(node)
+        nodes.append(node)
+        if name == 'sim':
+            robot, ball = state_to_cdr(np.zeros(STATE_SIZE), WorldConfig(), 0)
+            robot_pub = node.create_publisher(Odometry, 'robot/odom', STREAM_QOS)
+            ball_pub = node.create_publisher(Odometry, 'ball/odom', STREAM_QOS)
+            sim = node
 
-        def publish_state(_msg=None) -> None:
-            steps[0] += 1
-            if steps[0] in (RING_WARMUP, RING_WARMUP + rounds):
-                times.append(time.perf_counter())
-            robot_pub.publish(robot)
-            ball_pub.publish(ball)
+            def publish_state(_msg=None) -> None:
+                steps[0] += 1
+                if steps[0] in (RING_WARMUP, RING_WARMUP + rounds):
+                    times.append(time.perf_counter())
+                robot_pub.publish(robot)
+                ball_pub.publish(ball)
 
-        node.create_subscription(Twist, 'cmd_vel', publish_state, STREAM_QOS)
-    elif role == 'learner':
-        angle_pub = node.create_publisher(Float64, 'pulltoy/angle', STREAM_QOS)
-        pair: list[bytes | None] = [None, None]
+            node.create_subscription(Twist, 'cmd_vel', publish_state, STREAM_QOS)
+        elif name == 'learner':
+            angle_pub = node.create_publisher(Float64, 'pulltoy/angle', STREAM_QOS)
+            pair: list[bytes | None] = [None, None]
 
-        def on_odometry(index: int, data: bytes) -> None:
-            pair[index] = data
-            if pair[0] is not None and pair[1] is not None:
-                pair[0] = pair[1] = None
-                angle_pub.publish(Float64(data=0.1))
+            def on_odometry(index: int, data: bytes) -> None:
+                pair[index] = data
+                if pair[0] is not None and pair[1] is not None:
+                    pair[0] = pair[1] = None
+                    angle_pub.publish(Float64(data=0.1))
 
-        node.create_subscription(Odometry, 'robot/odom', lambda d: on_odometry(0, d),
-                                 STREAM_QOS, raw=True)
-        node.create_subscription(Odometry, 'ball/odom', lambda d: on_odometry(1, d),
-                                 STREAM_QOS, raw=True)
-    else:
-        cmd_pub = node.create_publisher(Twist, 'cmd_vel', STREAM_QOS)
-        node.create_subscription(Float64, 'pulltoy/angle', lambda _msg: cmd_pub.publish(Twist()),
-                                 STREAM_QOS)
+            node.create_subscription(Odometry, 'robot/odom', lambda d: on_odometry(0, d),
+                                     STREAM_QOS, raw=True)
+            node.create_subscription(Odometry, 'ball/odom', lambda d: on_odometry(1, d),
+                                     STREAM_QOS, raw=True)
+        else:
+            cmd_pub = node.create_publisher(Twist, 'cmd_vel', STREAM_QOS)
+            node.create_subscription(Float64, 'pulltoy/angle',
+                                     lambda _msg: cmd_pub.publish(Twist()), STREAM_QOS)
 
     def lead() -> None:
         close_and_time(
             executor, lambda: (min(robot_pub.get_subscription_count(),
                                    ball_pub.get_subscription_count()) > 0
-                               and node.count_publishers('cmd_vel') > 0),
+                               and sim.count_publishers('cmd_vel') > 0),
             lambda: (robot_pub.publish(robot), ball_pub.publish(ball)),
             lambda: steps[0] > 0, times, 'SKELETON_RATE', rounds)
-    spin_member(node, executor, lead if role == 'sim' else None)
+    spin_member(nodes, executor, lead if role in ('sim', COMPOSED_SKELETON) else None)
 
 
 def close_and_time(executor, matched, kick, started, times: list[float], key: str,
@@ -140,7 +152,7 @@ def close_and_time(executor, matched, kick, started, times: list[float], key: st
     print(f'{key}={rounds / (times[1] - times[0]):.1f}', flush=True)
 
 
-def spin_member(node, executor, lead) -> None:
+def spin_member(nodes, executor, lead) -> None:
     """Run ``lead`` (the timing member) or spin until stopped; then shut the member down."""
     import rclpy
     try:
@@ -153,13 +165,19 @@ def spin_member(node, executor, lead) -> None:
         pass
     finally:
         executor.shutdown()
-        node.destroy_node()
+        for node in nodes:
+            node.destroy_node()
         rclpy.try_shutdown()
 
 
 def bench_skeleton(rounds: int) -> float:
     """Return the steps/s of the 3-process skeleton graph (the graph's messages, no work)."""
     return _bench_members('--skeleton-role', SKELETON_ROLES, 'SKELETON_RATE', rounds)
+
+
+def bench_composed_skeleton(rounds: int) -> float:
+    """Return the steps/s of the skeleton's three nodes on one executor in one process."""
+    return _bench_members('--skeleton-role', [COMPOSED_SKELETON], 'SKELETON_RATE', rounds)
 
 
 def bench_ring(rounds: int) -> float:
@@ -243,7 +261,8 @@ def profile_chain(repeats: int = 2000) -> list[tuple[str, float]]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument('--ring-member', type=int, default=-1, help=argparse.SUPPRESS)
-    parser.add_argument('--skeleton-role', choices=SKELETON_ROLES, help=argparse.SUPPRESS)
+    parser.add_argument('--skeleton-role', choices=(*SKELETON_ROLES, COMPOSED_SKELETON),
+                        help=argparse.SUPPRESS)
     parser.add_argument('--rounds', type=int, default=3000)
     parser.add_argument('--episodes', type=int, default=150)
     parser.add_argument('--repeats', type=int, default=3)
@@ -256,11 +275,12 @@ def main(argv: list[str] | None = None) -> int:
         skeleton_member(args.skeleton_role, args.rounds)
         return 0
     # Interleaved repeats: the ratio of each repeat is measured under the same load.
-    rings, skeletons, graphs, composeds = [], [], [], []
+    rings, skeletons, graphs, composed_skeletons, composeds = [], [], [], [], []
     for seed in range(args.repeats):
         rings.append(bench_ring(args.rounds))
         skeletons.append(bench_skeleton(args.rounds))
         graphs.append(bench_graph(args.episodes, composed=False, seed=seed))
+        composed_skeletons.append(bench_composed_skeleton(args.rounds))
         composeds.append(bench_graph(args.episodes, composed=True, seed=seed))
     ring = statistics.median(rings)
     graph = sorted(graphs, key=lambda run: run.steps_per_second)[len(graphs) // 2]
@@ -277,6 +297,9 @@ def main(argv: list[str] | None = None) -> int:
           f'= {statistics.median(ratios):.2f}x skeleton (target >= 0.8x; per run '
           f"{', '.join(f'{r:.2f}' for r in ratios)}), {statistics.median(ring_ratios):.2f}x "
           f'ring  [{graph.summary()}]')
+    print(f'composed skeleton (1 process)  {statistics.median(composed_skeletons):8.0f} steps/s  '
+          f"(all: {', '.join(f'{r:.0f}' for r in composed_skeletons)}): the most any "
+          'composed graph reaches with these executors and messages')
     print(f'composed (1 process)           {composed.steps_per_second:8.0f} steps/s  '
           f'(target >= 5,000)  [{composed.summary()}]')
     discovery = [run.discovery for run in graphs] + [
