@@ -45,3 +45,21 @@ def pytest_collection_modifyitems(items):
     for item in items:
         if item.get_closest_marker('ros') is not None:
             item.add_marker(pytest.mark.flaky(reruns=1))
+
+
+RERUN_REPORT_CHARS = 8000  # the end of a report: the assertion, node logs, captured output
+failures_before_rerun: list[tuple[str, str]] = []
+
+
+def pytest_runtest_logreport(report):
+    """Keep the report of each failure that got a rerun: the summary only names the test."""
+    if report.outcome == 'rerun':
+        captured = ''.join(f'\n--- {name}\n{text}' for name, text in report.sections)
+        failures_before_rerun.append((report.nodeid, report.longreprtext + captured))
+
+
+def pytest_terminal_summary(terminalreporter):
+    """Show why each rerun test failed the first time, so that a race stays diagnosable."""
+    for nodeid, text in failures_before_rerun:
+        terminalreporter.write_sep('_', f'failed before its rerun: {nodeid}')
+        terminalreporter.write_line(text[-RERUN_REPORT_CHARS:])
