@@ -16,8 +16,11 @@ decision that just ended (train mode) and picks a new action, else it holds the 
 (see "Decisions" in :mod:`pulltoy_ros.core.qlearning`). The angle is recomputed from the
 held action every step (an uneven offset follows the ball).
 When the episode ends (terminated or truncated) it returns ``done=True`` and angle 0.0,
-and takes no action. It runs the same compiled observation, rewards and update as the
-trainer's fused step (:mod:`pulltoy_ros.core.kernels`), so an agent driving ``World(n=1)``
+and takes no action. A step is one compiled call (``kernels.agent_step``: the same
+observation, rewards and update as the trainer's fused step) and, when a decision is due,
+the trainer's ``kernels.decide`` on the draws of ``qlearning.select_actions``; the learner
+node calls it every period, so it costs about 10 us, not the 60 of the numpy calls it
+replaced (BENCHMARKS.md). An agent driving ``World(n=1)``
 with the Pulltoy law reproduces ``train(args)`` with ``num_worlds=1`` bit for bit for the
 heading-relative action sets (``even``, ``fine``). For ``uneven`` the agent hands out
 phi_f as an angle (the learner node publishes it) where the trainer turns the unit vector
@@ -38,11 +41,13 @@ from typing import NamedTuple
 
 import numpy as np
 
+from pulltoy_ros.core import kernels
 from pulltoy_ros.core.args import LearnerArgs
 from pulltoy_ros.core.control import require_finite
-from pulltoy_ros.core.episodes import EpisodeTracker, Problem
+from pulltoy_ros.core.discretize import Observation
+from pulltoy_ros.core.episodes import Problem
 from pulltoy_ros.core.errors import ConfigError, parse_choice
-from pulltoy_ros.core.qlearning import generators, HeldActions, initial_table
+from pulltoy_ros.core.qlearning import generators, initial_table
 from pulltoy_ros.core.qtable import load_table, save_table
 from pulltoy_ros.core.world import STATE_SIZE, WorldConfig
 
@@ -97,8 +102,12 @@ class Agent:
         self.table = table
         self.episodes = 0
         self.last_episode: EpisodeResult | None = None
-        self._tracker = EpisodeTracker(self.problem, 1)
-        self._held = HeldActions(1, args.gamma)
+        # The running episode and the held decision, in the trainer's per-world rows.
+        self._ints = np.zeros((kernels.INT_ROWS, 1), dtype=np.intp)
+        self._ints[kernels.I_HELD_STATE] = -1
+        self._floats = np.zeros((kernels.FLOAT_ROWS, 1))
+        self._heading = np.empty((2, 1))
+        self._heading_yaw = np.full(1, np.nan)
         self._in_episode = False
 
     @classmethod
@@ -137,37 +146,33 @@ class Agent:
         state = require_finite('state', state)
         if state.size != STATE_SIZE:
             raise ConfigError(f'state must have {STATE_SIZE} entries, got shape {state.shape}')
-        state = state.reshape(STATE_SIZE, 1)
-        obs = self.problem.observe(state)
-        reward = 0.0
-        if not self._in_episode:
-            self._tracker.start()
-            self._in_episode = True
-            due = NEW_DECISION
-        else:
-            transition = self._tracker.advance(obs, state)
-            reward = float(transition.reward[0])
-            self._held.collect(transition.reward)
-            due = self._held.due(obs.index, transition.done)
-            if self.mode is Mode.TRAIN:
-                self._held.learn(self.table, due, obs.index, transition.terminated,
-                                 self.args.step_size(self.episodes))
-            if transition.done[0]:
-                success = bool(transition.success[0])
-                self.last_episode = EpisodeResult(self.episodes, float(self._tracker.returns[0]),
-                                                  int(self._tracker.steps[0]), success)
-                self.episodes += 1
-                self._in_episode = False
-                return StepResult(0.0, reward, True, success, -1, int(obs.index[0]))
+        state = np.ascontiguousarray(state.reshape(STATE_SIZE, 1), dtype=np.float64)
+        starting = not self._in_episode
+        self._in_episode = True
+        (index, ball_angle, ball_distance, goal_angle, reward, terminated, truncated, success,
+         due) = kernels.agent_step(
+            state, self._heading, self._heading_yaw, self.problem.space.parameters,
+            self.problem.rewards.parameters, self.table.T, self._ints, self._floats,
+            self.args.gamma, self.args.step_size(self.episodes), starting,
+            self.mode is Mode.TRAIN)
+        if terminated or truncated:
+            self.last_episode = EpisodeResult(
+                self.episodes, float(self._floats[kernels.F_RETURN, 0]),
+                int(self._ints[kernels.I_STEPS, 0]), success)
+            self.episodes += 1
+            self._in_episode = False
+            return StepResult(0.0, reward, True, success, -1, index)
         if self.mode is Mode.PULLTOY:
-            actions = self.problem.actions.pulltoy_actions(obs.ball_angle)
-            angle = obs.ball_angle
-        else:
-            self._held.choose(self.table, due, obs.index, self.epsilon, self.rng)
-            actions = self._held.action
-            angle = self.problem.actions.angles(actions, obs)
-        return StepResult(float(angle[0]), reward, False, False, int(actions[0]),
-                          int(obs.index[0]))
-
-
-NEW_DECISION = np.zeros(1, dtype=np.intp)  # world 0 decides now
+            action = int(self.problem.actions.pulltoy_actions(ball_angle))
+            return StepResult(float(ball_angle), reward, False, False, action, index)
+        if due:
+            # The draws of qlearning.select_actions for one world, in its order.
+            uniforms = self.rng.random(1)
+            random_actions = self.rng.integers(0, self.table.shape[0], 1)
+            self._ints[kernels.I_DUE, 0] = 0
+            kernels.decide(self.table.T, self._ints, self._floats, 1, uniforms, random_actions,
+                           self.epsilon)
+        action = int(self._ints[kernels.I_HELD_ACTION, 0])
+        obs = Observation(index, ball_angle, ball_distance, goal_angle, np.nan)
+        return StepResult(float(self.problem.actions.angles(action, obs)), reward, False, False,
+                          action, index)

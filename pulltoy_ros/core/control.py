@@ -46,6 +46,10 @@ def pulltoy(phi_f, v_c, gain):
     """
     phi = wrap_angle(require_finite('phi_f', phi_f))
     speed = require_finite('gain', gain) * require_finite('v_c', v_c)
+    if phi.ndim == 0 and speed.ndim == 0:
+        # One angle (pulltoy_node's case): the kernel on floats, without numpy's broadcasting.
+        right, left = kernels.pulltoy_angle(float(phi), float(speed))
+        return np.array(right), np.array(left)
     phi, speed = np.broadcast_arrays(phi, speed)
     right = np.empty(phi.shape)
     left = np.empty(phi.shape)

@@ -502,10 +502,16 @@ def pulltoy_wheels(cos_phi, sin_phi, speed):
 
 
 @kernel
+def pulltoy_angle(phi, speed):
+    """Apply the law at angle ``phi`` (rad), on its cos and sin (libm, as every kernel)."""
+    return pulltoy_wheels(math.cos(phi), math.sin(phi), speed)
+
+
+@kernel
 def pulltoy_batch(phi, speed, right, left):
-    """Apply the law at angles ``phi`` (rad), on their cos and sin (libm, as every kernel)."""
+    """Apply the law at each of the angles ``phi``."""
     for i in range(phi.size):
-        right[i], left[i] = pulltoy_wheels(math.cos(phi[i]), math.sin(phi[i]), speed[i])
+        right[i], left[i] = pulltoy_angle(phi[i], speed[i])
 
 
 @kernel
@@ -972,3 +978,52 @@ def decide(values, ints, floats, due, uniforms, random_actions, epsilon):
         ints[I_HELD_STATE, w] = state_index
         floats[F_HELD_REWARD, w] = 0.0
         floats[F_HELD_DISCOUNT, w] = 1.0
+
+
+# -- the step-by-step agent (core/agent.py) -------------------------------------------------
+
+@kernel
+def agent_step(state, heading, heading_yaw, o, r, values, ints, floats, gamma, alpha,
+               starting, learning):
+    """
+    One period of the agent of one world (world 0): observe, reward, learn; no decision.
+
+    ``starting``: the state begins an episode (no reward; a decision is due). Else the
+    period's reward and episode end are tracked in ``ints`` / ``floats`` (the trainer's
+    rows), collected into the held decision, and, with ``learning``, a decision that ends
+    (new state index, or episode end) is learned from as :func:`train_step` does. Returns
+    (index, ball angle, d_b, goal angle, reward, terminated, truncated, success, due);
+    ``ints[I_INDEX, 0]`` is the index, for :func:`decide`.
+    """
+    fresh_heading(state, heading, heading_yaw, 0)
+    index, ball_distance, goal_distance, ball_x, ball_y, goal_x, goal_y = observe_world(
+        state, o, 0, heading[0, 0], heading[1, 0])
+    ints[I_INDEX, 0] = index
+    ball_angle = math.atan2(ball_y, ball_x)
+    goal_angle = math.atan2(goal_y, goal_x)
+    if starting:
+        ints[I_STEPS, 0] = 0
+        ints[I_CAUGHT_BEFORE, 0] = 0
+        floats[F_RETURN, 0] = 0.0
+        return (index, ball_angle, ball_distance, goal_angle, 0.0, False, False, False,
+                True)
+    reward, terminated, success, caught = reward_of(
+        state, r, 0, ball_distance, goal_distance, goal_x, goal_y,
+        ints[I_CAUGHT_BEFORE, 0] != 0)
+    if caught:
+        ints[I_CAUGHT_BEFORE, 0] = 1
+    ints[I_STEPS, 0] += 1
+    floats[F_RETURN, 0] += reward
+    truncated = ints[I_STEPS, 0] >= int(r[R_TIME_LIMIT]) and not terminated
+    floats[F_HELD_REWARD, 0] += floats[F_HELD_DISCOUNT, 0] * reward
+    floats[F_HELD_DISCOUNT, 0] *= gamma
+    due = terminated or truncated or index != ints[I_HELD_STATE, 0]
+    if learning and due:
+        held = ints[I_HELD_STATE, 0]
+        action = ints[I_HELD_ACTION, 0]
+        bootstrap = 0.0 if terminated else row_max(values, index)
+        error = (floats[F_HELD_REWARD, 0] + floats[F_HELD_DISCOUNT, 0] * bootstrap
+                 - values[held, action])
+        values[held, action] += alpha * error
+    return (index, ball_angle, ball_distance, goal_angle, reward, terminated, truncated,
+            success, due)
