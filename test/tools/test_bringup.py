@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 import signal
+import struct
 import subprocess
 import sys
 import time
@@ -58,15 +59,21 @@ def test_a_graph_under_a_namespace_records_its_namespaced_topics(tmp_path):
         reader = make_reader(stream)
         summary = reader.get_summary()
         # A start state goes again, byte for byte, when a subscriber joins late or nobody
-        # answered it within RESEND_PERIOD (sim_node): count each state once.
-        distinct = {topic: {bytes(message.data) for _, _, message in
-                            reader.iter_messages(topics=[topic])}
-                    for topic in ('/team1/robot/odom', '/team1/clock')}
+        # answered it within RESEND_PERIOD (sim_node): count each state once, by stamp (a
+        # Header and a Clock both begin with the time, after the encapsulation).
+        stamps = {topic: sorted({struct.unpack_from('<iI', message.data, 4) for _, _, message
+                                 in reader.iter_messages(topics=[topic])})
+                  for topic in ('/team1/robot/odom', '/team1/clock')}
     counts = {channel.topic: summary.statistics.channel_message_counts[channel_id]
               for channel_id, channel in summary.channels.items()}
     assert all(topic.startswith('/team1/') for topic in counts), counts
-    states = result.steps + len(result.episodes)  # every step's state and each start
-    assert len(distinct['/team1/robot/odom']) == len(distinct['/team1/clock']) == states
+    states, clocks = stamps['/team1/robot/odom'], stamps['/team1/clock']
+    assert len(states) == result.steps + len(result.episodes)  # every step's and each start
+    # The sim sends /clock only to matched readers: the recorder's clock reader may match
+    # after its odometry readers (the start goes out on those), so the run's first ticks
+    # can be missing from the bag (2 of 3 clean-clone runs lacked the first), never a later
+    # one, and none that is not a state's.
+    assert clocks and clocks == states[len(states) - len(clocks):], (states[:3], clocks[:3])
     # The generated file keys every node's section for any namespace, each one last.
     document = yaml.safe_load((tmp_path / 'params.yaml').read_text())
     assert list(document)[-len(NODES):] == [f'/**/{name}' for name in NODES]
