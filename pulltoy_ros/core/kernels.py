@@ -879,6 +879,35 @@ FLOAT_ROWS = 7
 L_ALPHA, L_GAMMA, L_SPEED = range(3)
 
 
+@inlined
+def close_period(state, r, w, index, ball_distance, goal_distance, goal_x, goal_y, ints,
+                 floats, values, gamma):
+    """
+    Book world w's period into its rows: reward, episode end, the held decision's sum.
+
+    Returns (reward, terminated, done, success, ends, error): ``ends`` when the held
+    decision ends (new state ``index``, or episode end), ``error`` its TD error of eq.
+    (1.3) from the values as they are (0.0 when it does not end).
+    """
+    reward, terminated, success, caught = reward_of(
+        state, r, w, ball_distance, goal_distance, goal_x, goal_y,
+        ints[I_CAUGHT_BEFORE, w] != 0)
+    if caught:
+        ints[I_CAUGHT_BEFORE, w] = 1
+    ints[I_STEPS, w] += 1
+    floats[F_RETURN, w] += reward
+    done = terminated or ints[I_STEPS, w] >= int(r[R_TIME_LIMIT])
+    floats[F_HELD_REWARD, w] += floats[F_HELD_DISCOUNT, w] * reward
+    floats[F_HELD_DISCOUNT, w] *= gamma
+    ends = done or index != ints[I_HELD_STATE, w]
+    error = 0.0
+    if ends:
+        bootstrap = 0.0 if terminated else row_max(values, index)
+        error = (floats[F_HELD_REWARD, w] + floats[F_HELD_DISCOUNT, w] * bootstrap
+                 - values[ints[I_HELD_STATE, w], ints[I_HELD_ACTION, w]])
+    return reward, terminated, done, success, ends, error
+
+
 @kernel
 def train_step(state, scored, heading, heading_yaw, p, ints, floats, values, sums, counts,
                pool, cursor, o, r, actions, learn):
@@ -896,7 +925,6 @@ def train_step(state, scored, heading, heading_yaw, p, ints, floats, values, sum
     """
     speed = learn[L_SPEED]
     gamma = learn[L_GAMMA]
-    time_limit = int(r[R_TIME_LIMIT])
     due = 0
     for w in range(state.shape[1]):
         fresh_heading(state, heading, heading_yaw, w)
@@ -907,25 +935,14 @@ def train_step(state, scored, heading, heading_yaw, p, ints, floats, values, sum
         step_world(state, scored, heading, heading_yaw, p, w, right, left)
         index, ball_distance, goal_distance, _, _, goal_x, goal_y = observe_world(
             state, o, w, heading[0, w], heading[1, w])
-        reward, terminated, success, caught = reward_of(
-            state, r, w, ball_distance, goal_distance, goal_x, goal_y,
-            ints[I_CAUGHT_BEFORE, w] != 0)
-        if caught:
-            ints[I_CAUGHT_BEFORE, w] = 1
-        ints[I_STEPS, w] += 1
-        floats[F_RETURN, w] += reward
-        done = terminated or ints[I_STEPS, w] >= time_limit
-        floats[F_HELD_REWARD, w] += floats[F_HELD_DISCOUNT, w] * reward
-        floats[F_HELD_DISCOUNT, w] *= gamma
+        _, _, done, success, ends, error = close_period(
+            state, r, w, index, ball_distance, goal_distance, goal_x, goal_y, ints, floats,
+            values, gamma)
         floats[F_SUCCESS, w] = 1.0 if success else 0.0
         ints[I_INDEX, w] = index
         ints[I_DONE, w] = 1 if done else 0
-        if done or index != ints[I_HELD_STATE, w]:
-            # The decision ends: its TD error, from the values before this step's updates.
-            bootstrap = 0.0 if terminated else row_max(values, index)
-            floats[F_ERROR, due] = (floats[F_HELD_REWARD, w]
-                                    + floats[F_HELD_DISCOUNT, w] * bootstrap
-                                    - values[ints[I_HELD_STATE, w], ints[I_HELD_ACTION, w]])
+        if ends:  # its TD error is from the values before this step's updates
+            floats[F_ERROR, due] = error
             ints[I_DUE, due] = w
             due += 1
     # The updates, duplicates averaged, as apply_td does.
@@ -991,7 +1008,8 @@ def agent_step(state, heading, heading_yaw, o, r, values, ints, floats, gamma, a
     ``starting``: the state begins an episode (no reward; a decision is due). Else the
     period's reward and episode end are tracked in ``ints`` / ``floats`` (the trainer's
     rows), collected into the held decision, and, with ``learning``, a decision that ends
-    (new state index, or episode end) is learned from as :func:`train_step` does. Returns
+    (new state index, or episode end) is learned from (:func:`close_period`, as in
+    :func:`train_step`). Returns
     (index, ball angle, d_b, goal angle, reward, terminated, truncated, success, due);
     ``ints[I_INDEX, 0]`` is the index, for :func:`decide`.
     """
@@ -1007,23 +1025,10 @@ def agent_step(state, heading, heading_yaw, o, r, values, ints, floats, gamma, a
         floats[F_RETURN, 0] = 0.0
         return (index, ball_angle, ball_distance, goal_angle, 0.0, False, False, False,
                 True)
-    reward, terminated, success, caught = reward_of(
-        state, r, 0, ball_distance, goal_distance, goal_x, goal_y,
-        ints[I_CAUGHT_BEFORE, 0] != 0)
-    if caught:
-        ints[I_CAUGHT_BEFORE, 0] = 1
-    ints[I_STEPS, 0] += 1
-    floats[F_RETURN, 0] += reward
-    truncated = ints[I_STEPS, 0] >= int(r[R_TIME_LIMIT]) and not terminated
-    floats[F_HELD_REWARD, 0] += floats[F_HELD_DISCOUNT, 0] * reward
-    floats[F_HELD_DISCOUNT, 0] *= gamma
-    due = terminated or truncated or index != ints[I_HELD_STATE, 0]
+    reward, terminated, done, success, due, error = close_period(
+        state, r, 0, index, ball_distance, goal_distance, goal_x, goal_y, ints, floats,
+        values, gamma)
     if learning and due:
-        held = ints[I_HELD_STATE, 0]
-        action = ints[I_HELD_ACTION, 0]
-        bootstrap = 0.0 if terminated else row_max(values, index)
-        error = (floats[F_HELD_REWARD, 0] + floats[F_HELD_DISCOUNT, 0] * bootstrap
-                 - values[held, action])
-        values[held, action] += alpha * error
-    return (index, ball_angle, ball_distance, goal_angle, reward, terminated, truncated,
-            success, due)
+        values[ints[I_HELD_STATE, 0], ints[I_HELD_ACTION, 0]] += alpha * error
+    return (index, ball_angle, ball_distance, goal_angle, reward, terminated,
+            done and not terminated, success, due)
