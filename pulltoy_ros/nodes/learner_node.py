@@ -47,9 +47,9 @@ from pulltoy_ros.msgs import cdr
 from pulltoy_ros.msgs.convert import cdr_to_state, FIELD_FRAME, reset_stamp
 from pulltoy_ros.msgs.errors import MessageError
 from pulltoy_ros.nodes.base import (
-    any_value, HeldPublisher, LATCHED_QOS, main_of, non_negative, non_negative_finite, one_of,
-    Param, ParameterNode, steady_clock, STREAM_QOS, WARN_PERIOD, world_config,
-    world_config_reason, world_parameters)
+    any_value, EPISODE_QOS, HeldPublisher, LATCHED_QOS, main_of, non_negative,
+    non_negative_finite, one_of, Param, ParameterNode, steady_clock, STREAM_QOS, WARN_PERIOD,
+    world_config, world_config_reason, world_parameters)
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.task import Future
 from std_msgs.msg import Float64
@@ -153,7 +153,7 @@ class LearnerNode(ParameterNode):
         self.loop = LearnerLoop()
         self.angle_pub = HeldPublisher(self, Float64, 'pulltoy/angle')
         self.reward_pub = self.create_publisher(Float64, 'learner/reward', STREAM_QOS)
-        self.episode_pub = self.create_publisher(DiagnosticStatus, 'learner/episode', STREAM_QOS)
+        self.episode_pub = self.create_publisher(DiagnosticStatus, 'learner/episode', EPISODE_QOS)
         self.robot_sub = self.create_subscription(Odometry, 'robot/odom', self.on_robot,
                                                   STREAM_QOS, raw=True)
         self.ball_sub = self.create_subscription(Odometry, 'ball/odom', self.on_ball, STREAM_QOS,

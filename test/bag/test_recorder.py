@@ -22,6 +22,7 @@ from pulltoy_ros.bag.recover import recover
 from pulltoy_ros.bag.topics import GRAPH_TOPICS, LATCHED_TOPICS
 from pulltoy_ros.core.world import WorldConfig
 from pulltoy_ros.msgs import cdr
+from pulltoy_ros.nodes.base import EPISODE_QOS
 from pulltoy_ros.nodes.recorder_node import message_class
 from pulltoy_ros.tools.bringup import GraphOptions, write_params_file
 import pytest
@@ -104,7 +105,8 @@ def test_sigkill_then_recover_keeps_every_message_up_to_the_last_flush(ros_graph
 def test_lockstep_graph_run_is_recorded_without_loss(ros_graph, tmp_path):
     bag = tmp_path / 'graph.mcap'
     recorder = ros_graph.start('recorder_node', params={'output': str(bag)})
-    episodes = ros_graph.collect('learner/episode', DiagnosticStatus, qos=DEEP, publishers=0)
+    episodes = ros_graph.collect('learner/episode', DiagnosticStatus, qos=EPISODE_QOS,
+                                 publishers=0)
     params = write_params_file(GraphOptions(task='ball', episodes=6, mode='pulltoy', seed=3,
                                             overrides={'sim_node': {'lockstep_subscribers': 2}}),
                                tmp_path / 'params.yaml')
@@ -177,7 +179,8 @@ def test_lockstep_graph_with_a_recorder_starts_whatever_order_its_peers_start_in
     # recorder must find each other by themselves, in whichever order they come up.
     bag = tmp_path / 'start.mcap'
     params = start_params(tmp_path)
-    episodes = ros_graph.collect('learner/episode', DiagnosticStatus, qos=DEEP, publishers=0)
+    episodes = ros_graph.collect('learner/episode', DiagnosticStatus, qos=EPISODE_QOS,
+                                 publishers=0)
     processes = {}
     for name in order:
         if name == 'recorder_node':
@@ -192,6 +195,21 @@ def test_lockstep_graph_with_a_recorder_starts_whatever_order_its_peers_start_in
     # sent) misses what came before, if the learner answered it at once (1 run of the 6
     # orders in one of two suite runs here; docs/bags.md).
     assert stamps == list(range(stamps[0], last + PERIOD, PERIOD)), (stamps[:3], last)
+
+
+def test_a_reader_that_joins_after_a_short_run_still_gets_its_episodes(ros_graph, tmp_path):
+    # A learner run can end before a late reader's discovery: its episodes are kept.
+    params = write_params_file(
+        GraphOptions(task='ball', episodes=START_EPISODES, mode='pulltoy', seed=3),
+        tmp_path / 'params.yaml')
+    for name in ('pulltoy_node', 'sim_node'):
+        ros_graph.start(name, params_file=params)
+    learner = ros_graph.start('learner_node', params_file=params)
+    wait_for_log(ros_graph, learner, f'{START_EPISODES} episodes done; idle')
+    episodes = ros_graph.collect('learner/episode', DiagnosticStatus, qos=EPISODE_QOS)
+    episodes.wait_for(START_EPISODES, timeout=10.0)
+    numbers = [int(v.value) for e in episodes.messages for v in e.values if v.key == 'episode']
+    assert numbers == list(range(numbers[0], numbers[0] + START_EPISODES)), numbers
 
 
 def test_lockstep_start_reaches_a_learner_that_missed_the_first_state(ros_graph, tmp_path):
@@ -210,7 +228,8 @@ def test_lockstep_start_reaches_a_learner_that_missed_the_first_state(ros_graph,
     assert ros_graph.call(SetBool, 'pause', SetBool.Request(data=True)).success
     for collector in stand_in:
         ros_graph.node.destroy_subscription(collector.subscription)
-    episodes = ros_graph.collect('learner/episode', DiagnosticStatus, qos=DEEP, publishers=0)
+    episodes = ros_graph.collect('learner/episode', DiagnosticStatus, qos=EPISODE_QOS,
+                                 publishers=0)
     learner = ros_graph.start('learner_node', params_file=params)
     # It says (WAIT_PERIOD s on) that it waits, with the sim's odometry matched.
     wait_for_log(ros_graph, learner, 'waiting for the next robot/odom and ball/odom '

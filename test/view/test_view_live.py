@@ -82,9 +82,16 @@ def test_client_reads_channels_and_the_pose_equals_robot_odom_at_its_stamp(ros_g
         episodes.wait_for(5, timeout=60.0)
         client.wait_until(lambda: len(client.received('/view/episodes')) >= 3, 20.0,
                           'three episodes on view/episodes')
+        # Transforms go out at most 20 times a second of wall time, however fast the graph.
+        client.wait_until(lambda: len(client.received('/view/tf')) >= 3, 20.0,
+                          'three transforms on view/tf')
+    forwarded = client.received('/robot/odom')
+    # The graph ran on while only the client was read: let the probe catch up.
+    wanted = {log_time for log_time, _ in forwarded + client.received('/view/tf')}
+    ros_graph.spin_until(lambda: wanted <= {time_ns(m.header.stamp) for m in odometry.messages},
+                         15.0, 'every forwarded stamp in the probe')
     by_stamp = {time_ns(m.header.stamp): m for m in odometry.messages}
 
-    forwarded = client.received('/robot/odom')
     assert len(forwarded) > 50
     for log_time, payload in forwarded:
         message = deserialize_message(payload, Odometry)
