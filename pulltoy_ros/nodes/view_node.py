@@ -33,8 +33,8 @@ from typing import Any
 import foxglove
 from pulltoy_ros.bag import topics as graph
 from pulltoy_ros.nodes.base import (
-    EPISODE_QOS, LATCHED_QOS, main_of, Param, ParameterNode, positive_finite, steady_clock,
-    world_config, world_config_reason, world_parameters)
+    LATCHED_QOS, main_of, Param, ParameterNode, positive_finite, steady_clock, world_config,
+    world_config_reason, world_parameters)
 from pulltoy_ros.nodes.recorder_node import message_class
 from pulltoy_ros.view import DEFAULT_HOST, DEFAULT_PORT
 from pulltoy_ros.view.server import graph_schemas, QueuedStream, start_server, url, ViewStream
@@ -44,6 +44,8 @@ SUBSCRIBE_POLL = 0.1  # s between checks of what the clients listen to
 # Streams: best effort, so the sim never waits for or repeats a sample to the view.
 # (Keep last, volatile: rclpy's defaults.)
 VIEW_STREAM_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT)
+# The learning curve should lose no episode: reliable, about 3 s of lockstep episodes.
+EPISODE_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 FIXED_AT_START = ('host', 'port', 'queue_size')
 
 
