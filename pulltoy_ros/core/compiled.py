@@ -37,7 +37,8 @@ def call_every_kernel() -> None:
     o[[k.O_BALL_EDGES, k.O_GOAL_EDGES]] = 1.0
     r = np.zeros(k.REWARDS_SIZE)
     r[k.R_TIME_LIMIT] = 1.0
-    k.step_worlds(state, scored, heading, heading_yaw, p, np.zeros((2, n)))
+    scratch = np.zeros((k.SCRATCH_ROWS, n))
+    k.step_worlds(state, scored, heading, heading_yaw, p, scratch, np.zeros((2, n)))
     k.refresh_headings(state, heading, heading_yaw)
     index = np.zeros(n, dtype=np.int64)
     features = np.zeros((4, n))
@@ -64,9 +65,9 @@ def call_every_kernel() -> None:
     k.apply_td(table.T, states, states, values, 0.1, sums, counts)
     ints = np.zeros((k.INT_ROWS, n), dtype=np.int64)
     floats = np.zeros((k.FLOAT_ROWS, n))
-    k.train_step(state, scored, heading, heading_yaw, p, ints, floats, table, sums, counts,
-                 np.zeros((k.STATE_SIZE, 2 * n)), 0, o, r, np.zeros((2, k.ACTION_COLUMNS)),
-                 np.zeros(3))
+    k.train_step(state, scored, heading, heading_yaw, p, scratch, ints, floats, table, sums,
+                 counts, np.zeros((k.STATE_SIZE, 2 * n)), 0, o, r,
+                 np.zeros((2, k.ACTION_COLUMNS)), np.zeros(3))
     k.decide(table, ints, floats, 0, values, states, 0.0)
 
 

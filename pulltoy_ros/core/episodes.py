@@ -74,7 +74,7 @@ class Problem:
         The trainer's own mapping (kernels.action_wheels: the action's direction from the
         robot-frame vectors, no angle), so the same actions drive the same bits.
         """
-        state, _, heading, heading_yaw, _ = world.arrays
+        state, _, heading, heading_yaw, _, _ = world.arrays
         wheels = np.empty((2, world.n))
         kernels.action_wheels_worlds(state, heading, heading_yaw, self.space.parameters,
                                      self.actions.table, np.ascontiguousarray(actions,

@@ -12,10 +12,12 @@ disagree.
 
 What each reference function stands for in the fast path:
 
-- :func:`step`: ``kernels.step_worlds`` / ``advance_world`` / ``substep``. The kernel
-  carries the heading's (cos, sin) across substeps by rotation through a half-turn taken
-  from its Taylor series (``half_turn``) and reuses one half-turn while the wheels do not
-  change; here each substep takes ``cos`` and ``sin`` of its own mid heading. The kernel
+- :func:`step`: ``kernels.step_worlds`` (``begin_period``, then per substep
+  ``move_worlds`` over every world and ``resolve_contacts`` for the worlds near a contact).
+  The kernel carries the heading's (cos, sin) across substeps by rotation through a
+  half-turn taken from its Taylor series (``half_turn``), one for the whole period when the
+  wheels follow their command at once; here each substep takes ``cos`` and ``sin`` of its
+  own mid heading. The kernel
   skips the contact test outside the robot's circumscribed circle (a broad phase) and has
   a separate branch for the rigid robot; here every contact runs the one impulse formula,
   which gives the same reflection for a rigid robot (mass ratio 0, no friction, no

@@ -27,10 +27,17 @@ are its components), the heading is carried across substeps by rotation, the hal
 a substep comes from its Taylor series (:func:`half_turn`, within an ulp of libm), and
 angle bins come from comparisons with the bins' edge directions (:func:`angle_bin`). The
 only trigonometry of a world step is the cos and sin of the new yaw.
+
+The world step runs substep-major (a pass over all worlds per substep): the motion of
+every world is one loop without calls or reloads of the constants, which LLVM compiles
+to SIMD across worlds (4 doubles an instruction with AVX2), and only the few worlds near
+a contact take the branchy contact code. Each world still gets the same IEEE operations
+in the same order as alone (no fastmath, no reduction across worlds).
 """
 
 from __future__ import annotations
 
+import collections
 import math
 
 import numba
@@ -45,8 +52,8 @@ STATE_SIZE = 9
  P_BALL_LIMIT_Y, P_MAX_SPEED, P_INSTANT, P_ACCEL_STEP, P_TURN_LIMIT, P_INV_SEPARATION, P_H,
  P_HALF_H, P_PERIOD, P_SUBSTEPS, P_DECEL_STEP, P_REACH_SQUARED, P_RIGID, P_PUSH_FACTOR,
  P_MOVABLE, P_MASS_RATIO, P_TURN_ARM, P_BALL_TANGENT, P_FRICTION, P_ROLLS, P_TWO_OVER_L,
- P_WALL_RESTITUTION, P_WALL_TANGENTIAL, P_BOUNCE_MIN) = range(30)
-PHYSICS_SIZE = 30
+ P_WALL_RESTITUTION, P_WALL_TANGENTIAL, P_BOUNCE_MIN, P_SERIES) = range(31)
+PHYSICS_SIZE = 31
 
 TWO_PI = 2.0 * math.pi
 INV_TWO_PI = 1.0 / TWO_PI
@@ -75,22 +82,19 @@ def wrap(angle):
     return min(wrapped, math.pi)
 
 
-@kernel
-def half_turn(angle):
+@inlined
+def series_turn(angle):
     """
-    (cos, sin) of a substep's half-turn: Taylor series for |angle| <= 0.25, else libm.
+    (cos, sin) of a substep's half-turn |angle| <= 0.25 from its Taylor series.
 
     Up to 0.08 rad (every vss-physics robot: 31 rad/s x 2.5 ms) sin to x^9 and cos to
     x^10, beyond that to x^15 and x^16: the first term left out is below 1e-19 of the
     value, so the result is within rounding of the exact one (test_kernels checks it
-    against libm to an ulp).
+    against libm to an ulp). No call: a loop over worlds using it stays SIMD.
     """
-    magnitude = abs(angle)
-    if magnitude > SERIES_LIMIT:
-        return math.cos(angle), math.sin(angle)
     t = angle * angle
     # Horner's rule from the highest term.
-    if magnitude <= SHORT_SERIES_LIMIT:
+    if abs(angle) <= SHORT_SERIES_LIMIT:
         sine = SHORT_SINE_SERIES[0]
         for coefficient in SHORT_SINE_SERIES[1:]:
             sine = sine * t + coefficient
@@ -105,6 +109,14 @@ def half_turn(angle):
     for coefficient in COSINE_SERIES[1:]:
         cosine = cosine * t + coefficient
     return cosine, sine * angle
+
+
+@kernel
+def half_turn(angle):
+    """(cos, sin) of a substep's half-turn: :func:`series_turn` up to 0.25 rad, else libm."""
+    if abs(angle) > SERIES_LIMIT:
+        return math.cos(angle), math.sin(angle)
+    return series_turn(angle)
 
 
 @kernel
@@ -138,25 +150,25 @@ def rebound(q, normal_speed):
     return 0.0
 
 
-@kernel
-def hold_robot(q, x, y, cos_yaw, sin_yaw):
+@inlined
+def hold_robot(half, half_length, half_width, x, y, cos_yaw, sin_yaw):
     """Keep the square inside the walls: its half-extent along x and y at this heading."""
-    extent = q[P_ROBOT_HALF] * (abs(cos_yaw) + abs(sin_yaw))
-    limit_x = q[P_HALF_LENGTH] - extent
-    limit_y = q[P_HALF_WIDTH] - extent
+    extent = half * (abs(cos_yaw) + abs(sin_yaw))
+    limit_x = half_length - extent
+    limit_y = half_width - extent
     return max(min(x, limit_x), -limit_x), max(min(y, limit_y), -limit_y)
 
 
-@kernel
-def move_ball(q, ball):
+@inlined
+def roll_ball(h, decel_step, x, y, vx, vy):
     """Roll the ball one substep; rolling friction shortens its velocity, never reverses it."""
-    x, y, vx, vy = ball
-    if vx == 0.0 and vy == 0.0:
-        return ball
-    h = q[P_H]
+    # A still ball is a select, not an early return, so that a loop using it stays SIMD.
+    rolling = not (vx == 0.0 and vy == 0.0)
     speed = math.sqrt(vx * vx + vy * vy)
-    factor = max(1.0 - q[P_DECEL_STEP] / max(speed, 1e-12), 0.0)
-    return x + vx * h, y + vy * h, vx * factor, vy * factor
+    factor = max(1.0 - decel_step / max(speed, 1e-12), 0.0)
+    if rolling:
+        return x + vx * h, y + vy * h, vx * factor, vy * factor
+    return x, y, vx, vy
 
 
 @inlined
@@ -348,112 +360,186 @@ def bounce_ball(q, ball, scored):
     return bounced or post, ball, scored
 
 
+# -- the period, substep-major --------------------------------------------------------------
+#
+# A period runs as passes over all worlds, one substep at a time: the wheels and the
+# motion of every world (a loop without calls, which LLVM turns into SIMD across worlds),
+# then the contacts of the few worlds whose ball is within the robot's reach or past a
+# wall. The worlds do not interact, so each one gets the operations it would get alone, in
+# the same order: its bits do not depend on N. The passes hand each other per-world values
+# in the rows of ``scratch`` (World.arrays).
+(S_TARGET_RIGHT, S_TARGET_LEFT, S_LINEAR, S_ANGULAR, S_TURN_COS, S_TURN_SIN, S_COS, S_SIN,
+ S_TURNED, S_CONTACT) = range(10)
+SCRATCH_ROWS = 10
+
+
+# The constants of a substep pass, read from the physics vector once: values, so the
+# compiler need not reload them after every store to the state (which might alias them).
+Substep = collections.namedtuple('Substep', (
+    'h', 'accel_step', 'turn_limit', 'inverse_separation', 'robot_half', 'half_length',
+    'half_width', 'decel_step', 'reach_squared', 'ball_limit_x', 'ball_limit_y'))
+
+
 @inlined
-def substep(q, robot, ball, scored, linear, angular, turn_cos, turn_sin, cos_yaw, sin_yaw):
-    """
-    Move robot and ball by one substep and resolve the contacts.
-
-    Returns (robot, ball, scored, cos_yaw, sin_yaw).
-    """
-    # The heading turns by the same angle in a substep, so its (cos, sin) is carried by
-    # rotation (half a turn, the move along the mid heading, the other half).
-    mid_cos = cos_yaw * turn_cos - sin_yaw * turn_sin
-    mid_sin = sin_yaw * turn_cos + cos_yaw * turn_sin
-    advance = linear * q[P_H]
-    x = robot[0] + advance * mid_cos
-    y = robot[1] + advance * mid_sin
-    cos_yaw = mid_cos * turn_cos - mid_sin * turn_sin
-    sin_yaw = mid_sin * turn_cos + mid_cos * turn_sin
-    x, y = hold_robot(q, x, y, cos_yaw, sin_yaw)
-    robot = (x, y, robot[2], robot[3])
-    ball = move_ball(q, ball)
-    _, robot, ball = push_ball(q, robot, ball, linear, angular, cos_yaw, sin_yaw, False)
-    bounced, ball, scored = bounce_ball(q, ball, scored)
-    if bounced:
-        # A ball the robot pressed into a wall came back into the robot: the wall wins,
-        # so the robot gives way instead (it cannot drive through the ball).
-        touched, robot, ball = push_ball(q, robot, ball, linear, angular, cos_yaw, sin_yaw,
-                                         True)
-        if touched:
-            x, y = hold_robot(q, robot[0], robot[1], cos_yaw, sin_yaw)
-            robot = (x, y, robot[2], robot[3])
-    return robot, ball, scored, cos_yaw, sin_yaw
+def substep_constants(q):
+    return Substep(q[P_H], q[P_ACCEL_STEP], q[P_TURN_LIMIT], q[P_INV_SEPARATION],
+                   q[P_ROBOT_HALF], q[P_HALF_LENGTH], q[P_HALF_WIDTH], q[P_DECEL_STEP],
+                   q[P_REACH_SQUARED], q[P_BALL_LIMIT_X], q[P_BALL_LIMIT_Y])
 
 
-@kernel
-def limit_turn(q, right, left):
+@inlined
+def limit_turn(limit, right, left):
     """Hold the turn rate to max_turn_rate, keeping the forward speed (the tyres slip)."""
-    limit = q[P_TURN_LIMIT]
-    if abs(right - left) > limit:
-        mean = (right + left) * 0.5
-        half = 0.5 * limit if right > left else -0.5 * limit
-        return mean + half, mean - half
-    return right, left
+    over = abs(right - left) > limit
+    mean = (right + left) * 0.5
+    half = 0.5 * limit if right > left else -0.5 * limit
+    return (mean + half if over else right), (mean - half if over else left)
 
 
 @inlined
-def advance_world(q, robot, yaw, ball, scored, cos_yaw, sin_yaw, command_right, command_left):
+def begin_period(state, heading, heading_yaw, s, q, w, command_right, command_left):
     """
-    One control period of one world under commanded wheel speeds (World docstring).
+    Set world w up for a period under commanded wheel speeds (World docstring).
 
-    The commands are scaled to the top speed keeping their ratio. (cos_yaw, sin_yaw) is
-    the heading of ``yaw``. Returns (robot, yaw, ball, scored).
+    The commands are scaled to the top speed keeping their ratio. Wheels that follow
+    their command at once keep it, and one half-turn, for every substep.
     """
-    top = q[P_MAX_SPEED]
-    scale = max(1.0, max(abs(command_right), abs(command_left)) / top)
+    fresh_heading(state, heading, heading_yaw, w)
+    s[S_COS, w] = heading[0, w]
+    s[S_SIN, w] = heading[1, w]
+    scale = max(1.0, max(abs(command_right), abs(command_left)) / q[P_MAX_SPEED])
     target_right = command_right / scale
     target_left = command_left / scale
-    substeps = int(q[P_SUBSTEPS])
-    h = q[P_H]
-    inverse_separation = q[P_INV_SEPARATION]
-    if q[P_INSTANT] != 0.0:
-        # The same wheel speeds in every substep: one half-turn serves them all.
-        right, left = limit_turn(q, target_right, target_left)
-        robot = (robot[0], robot[1], right, left)
-        linear = (right + left) * 0.5
-        angular = (right - left) * inverse_separation
-        turn_cos, turn_sin = half_turn(angular * q[P_HALF_H])
-        for _ in range(substeps):
-            robot, ball, scored, cos_yaw, sin_yaw = substep(
-                q, robot, ball, scored, linear, angular, turn_cos, turn_sin, cos_yaw, sin_yaw)
-        return robot, wrap(yaw + angular * q[P_PERIOD]), ball, scored
-    # Grip-limited wheels: each wheel's ground speed moves towards its target by at most
-    # max_wheel_accel * h a substep, on its own (each tyre slips at its own grip).
-    change = q[P_ACCEL_STEP]
-    turned = 0.0
-    turn_of = math.nan  # the turn rate turn_cos and turn_sin belong to
-    turn_cos = turn_sin = 0.0
-    for _ in range(substeps):
-        # The target itself once within reach (v + (t - v) can miss t by an ulp).
-        right = min(max(target_right, robot[2] - change), robot[2] + change)
-        left = min(max(target_left, robot[3] - change), robot[3] + change)
-        right, left = limit_turn(q, right, left)
-        robot = (robot[0], robot[1], right, left)
-        linear = (right + left) * 0.5
-        angular = (right - left) * inverse_separation
-        if angular != turn_of:  # a wheel still ramping, or pushed
-            turn_cos, turn_sin = half_turn(angular * q[P_HALF_H])
-            turn_of = angular
-        robot, ball, scored, cos_yaw, sin_yaw = substep(
-            q, robot, ball, scored, linear, angular, turn_cos, turn_sin, cos_yaw, sin_yaw)
-        turned += angular * h
-    return robot, wrap(yaw + turned), ball, scored
+    if q[P_INSTANT] == 0.0:
+        s[S_TARGET_RIGHT, w] = target_right
+        s[S_TARGET_LEFT, w] = target_left
+        s[S_TURNED, w] = 0.0
+        return
+    right, left = limit_turn(q[P_TURN_LIMIT], target_right, target_left)
+    state[V_RIGHT, w] = right
+    state[V_LEFT, w] = left
+    angular = (right - left) * q[P_INV_SEPARATION]
+    s[S_LINEAR, w] = (right + left) * 0.5
+    s[S_ANGULAR, w] = angular
+    s[S_TURN_COS, w], s[S_TURN_SIN, w] = half_turn(angular * q[P_HALF_H])
+    s[S_TURNED, w] = angular * q[P_PERIOD]
+
+
+@inlined
+def ramp_wheels(state, s, c, w):
+    """
+    Move world w's wheels one substep towards their targets; return (linear, angular).
+
+    Grip-limited wheels: each wheel's ground speed moves by at most max_wheel_accel * h, on
+    its own (each tyre slips at its own grip).
+    """
+    change = c.accel_step
+    right = state[V_RIGHT, w]
+    left = state[V_LEFT, w]
+    # The target itself once within reach (v + (t - v) can miss t by an ulp).
+    right, left = limit_turn(c.turn_limit,
+                             min(max(s[S_TARGET_RIGHT, w], right - change), right + change),
+                             min(max(s[S_TARGET_LEFT, w], left - change), left + change))
+    state[V_RIGHT, w] = right
+    state[V_LEFT, w] = left
+    linear = (right + left) * 0.5
+    angular = (right - left) * c.inverse_separation
+    s[S_LINEAR, w] = linear
+    s[S_ANGULAR, w] = angular
+    s[S_TURNED, w] += angular * c.h
+    return linear, angular
+
+
+@inlined
+def move_world(state, s, c, w, linear, turn_cos, turn_sin):
+    """Drive world w's robot and roll its ball one substep; mark a possible contact."""
+    # The heading turns by the same angle in a substep, so its (cos, sin) is carried by
+    # rotation (half a turn, the move along the mid heading, the other half).
+    cos_yaw = s[S_COS, w]
+    sin_yaw = s[S_SIN, w]
+    mid_cos = cos_yaw * turn_cos - sin_yaw * turn_sin
+    mid_sin = sin_yaw * turn_cos + cos_yaw * turn_sin
+    advance = linear * c.h
+    x = state[ROBOT_X, w] + advance * mid_cos
+    y = state[ROBOT_Y, w] + advance * mid_sin
+    cos_yaw = mid_cos * turn_cos - mid_sin * turn_sin
+    sin_yaw = mid_sin * turn_cos + mid_cos * turn_sin
+    s[S_COS, w] = cos_yaw
+    s[S_SIN, w] = sin_yaw
+    x, y = hold_robot(c.robot_half, c.half_length, c.half_width, x, y, cos_yaw, sin_yaw)
+    state[ROBOT_X, w] = x
+    state[ROBOT_Y, w] = y
+    ball_x, ball_y, state[BALL_VX, w], state[BALL_VY, w] = roll_ball(
+        c.h, c.decel_step, state[BALL_X, w], state[BALL_Y, w], state[BALL_VX, w],
+        state[BALL_VY, w])
+    state[BALL_X, w] = ball_x
+    state[BALL_Y, w] = ball_y
+    # Within the robot's circumscribed circle (push_ball's broad phase) or past a wall.
+    dx = ball_x - x
+    dy = ball_y - y
+    contact = (dx * dx + dy * dy < c.reach_squared or abs(ball_x) > c.ball_limit_x
+               or abs(ball_y) > c.ball_limit_y)
+    s[S_CONTACT, w] = 1.0 if contact else 0.0
 
 
 @kernel
-def step_world(state, scored, heading, heading_yaw, q, w, command_right, command_left):
-    """:func:`advance_world` on column w of the arrays; the heading cache follows the yaw."""
-    fresh_heading(state, heading, heading_yaw, w)
-    robot = (state[ROBOT_X, w], state[ROBOT_Y, w], state[V_RIGHT, w], state[V_LEFT, w])
-    ball = (state[BALL_X, w], state[BALL_Y, w], state[BALL_VX, w], state[BALL_VY, w])
-    robot, yaw, ball, now_scored = advance_world(
-        q, robot, state[ROBOT_YAW, w], ball, int(scored[w]), heading[0, w], heading[1, w],
-        command_right, command_left)
-    state[ROBOT_X, w], state[ROBOT_Y, w], state[V_RIGHT, w], state[V_LEFT, w] = robot
-    state[BALL_X, w], state[BALL_Y, w], state[BALL_VX, w], state[BALL_VY, w] = ball
-    state[ROBOT_YAW, w] = yaw
-    scored[w] = now_scored
-    fresh_heading(state, heading, heading_yaw, w)
+def move_worlds(state, s, q):
+    """One substep's wheels and motion of every world."""
+    c = substep_constants(q)
+    half_h = q[P_HALF_H]
+    if q[P_INSTANT] != 0.0:
+        for w in range(state.shape[1]):
+            move_world(state, s, c, w, s[S_LINEAR, w], s[S_TURN_COS, w], s[S_TURN_SIN, w])
+    elif q[P_SERIES] != 0.0:
+        # Every half-turn is within the series (World.physics): no libm branch, SIMD.
+        for w in range(state.shape[1]):
+            linear, angular = ramp_wheels(state, s, c, w)
+            turn_cos, turn_sin = series_turn(angular * half_h)
+            move_world(state, s, c, w, linear, turn_cos, turn_sin)
+    else:
+        for w in range(state.shape[1]):
+            linear, angular = ramp_wheels(state, s, c, w)
+            turn_cos, turn_sin = half_turn(angular * half_h)
+            move_world(state, s, c, w, linear, turn_cos, turn_sin)
+
+
+@kernel
+def resolve_contacts(state, scored, s, q):
+    """Push balls out of robots, off walls and posts, in the worlds :func:`move_world` marked."""
+    for w in range(state.shape[1]):
+        if s[S_CONTACT, w] == 0.0:
+            continue
+        cos_yaw = s[S_COS, w]
+        sin_yaw = s[S_SIN, w]
+        linear = s[S_LINEAR, w]
+        angular = s[S_ANGULAR, w]
+        robot = (state[ROBOT_X, w], state[ROBOT_Y, w], state[V_RIGHT, w], state[V_LEFT, w])
+        ball = (state[BALL_X, w], state[BALL_Y, w], state[BALL_VX, w], state[BALL_VY, w])
+        _, robot, ball = push_ball(q, robot, ball, linear, angular, cos_yaw, sin_yaw, False)
+        bounced, ball, now_scored = bounce_ball(q, ball, int(scored[w]))
+        if bounced:
+            # A ball the robot pressed into a wall came back into the robot: the wall wins,
+            # so the robot gives way instead (it cannot drive through the ball).
+            touched, robot, ball = push_ball(q, robot, ball, linear, angular, cos_yaw,
+                                             sin_yaw, True)
+            if touched:
+                x, y = hold_robot(q[P_ROBOT_HALF], q[P_HALF_LENGTH], q[P_HALF_WIDTH],
+                                  robot[0], robot[1], cos_yaw, sin_yaw)
+                robot = (x, y, robot[2], robot[3])
+        state[ROBOT_X, w], state[ROBOT_Y, w], state[V_RIGHT, w], state[V_LEFT, w] = robot
+        state[BALL_X, w], state[BALL_Y, w], state[BALL_VX, w], state[BALL_VY, w] = ball
+        scored[w] = now_scored
+
+
+@kernel
+def advance_worlds(state, scored, heading, heading_yaw, q, s):
+    """Run the substeps of the period :func:`begin_period` set up, then set the new yaws."""
+    for _ in range(int(q[P_SUBSTEPS])):
+        move_worlds(state, s, q)
+        resolve_contacts(state, scored, s, q)
+    for w in range(state.shape[1]):
+        state[ROBOT_YAW, w] = wrap(state[ROBOT_YAW, w] + s[S_TURNED, w])
+        fresh_heading(state, heading, heading_yaw, w)
 
 
 @kernel
@@ -467,7 +553,7 @@ def first_bad_command(commands):
 
 
 @kernel
-def step_worlds(state, scored, heading, heading_yaw, p, commands):
+def step_worlds(state, scored, heading, heading_yaw, p, scratch, commands):
     """
     One control period of every world under (2, N) wheel commands (right, left).
 
@@ -477,7 +563,9 @@ def step_worlds(state, scored, heading, heading_yaw, p, commands):
     if bad >= 0:
         return bad
     for w in range(state.shape[1]):
-        step_world(state, scored, heading, heading_yaw, p, w, commands[0, w], commands[1, w])
+        begin_period(state, heading, heading_yaw, scratch, p, w, commands[0, w],
+                     commands[1, w])
+    advance_worlds(state, scored, heading, heading_yaw, p, scratch)
     return -1
 
 
@@ -909,8 +997,8 @@ def close_period(state, r, w, index, ball_distance, goal_distance, goal_x, goal_
 
 
 @kernel
-def train_step(state, scored, heading, heading_yaw, p, ints, floats, values, sums, counts,
-               pool, cursor, o, r, actions, learn):
+def train_step(state, scored, heading, heading_yaw, p, scratch, ints, floats, values, sums,
+               counts, pool, cursor, o, r, actions, learn):
     """
     One training period of every world (trainer docstring), up to the new decisions.
 
@@ -928,11 +1016,11 @@ def train_step(state, scored, heading, heading_yaw, p, ints, floats, values, sum
     due = 0
     for w in range(state.shape[1]):
         fresh_heading(state, heading, heading_yaw, w)
-        cos_yaw = heading[0, w]
-        sin_yaw = heading[1, w]
-        right, left = action_wheels(state, o, w, cos_yaw, sin_yaw, actions,
+        right, left = action_wheels(state, o, w, heading[0, w], heading[1, w], actions,
                                     ints[I_HELD_ACTION, w], speed)
-        step_world(state, scored, heading, heading_yaw, p, w, right, left)
+        begin_period(state, heading, heading_yaw, scratch, p, w, right, left)
+    advance_worlds(state, scored, heading, heading_yaw, p, scratch)
+    for w in range(state.shape[1]):
         index, ball_distance, goal_distance, _, _, goal_x, goal_y = observe_world(
             state, o, w, heading[0, w], heading[1, w])
         _, _, done, success, ends, error = close_period(

@@ -289,6 +289,9 @@ def physics_parameters(c: WorldConfig) -> np.ndarray:
     p[kernels.P_WALL_RESTITUTION] = c.wall_restitution
     p[kernels.P_WALL_TANGENTIAL] = c.wall_tangential_restitution
     p[kernels.P_BOUNCE_MIN] = c.bounce_min_speed
+    # Wheel speeds stay within +-max_wheel_speed, and their difference within the turn limit.
+    half_turn = min(2.0 * c.max_wheel_speed, p[kernels.P_TURN_LIMIT]) / c.wheel_separation * h / 2
+    p[kernels.P_SERIES] = float(half_turn <= kernels.SERIES_LIMIT)
     return p
 
 
@@ -329,6 +332,7 @@ class World:
         self._heading = np.zeros((2, self.n))
         self._heading_yaw = np.full(self.n, np.nan)
         self._commands = np.zeros((2, self.n))
+        self._scratch = np.zeros((kernels.SCRATCH_ROWS, self.n))  # the kernels' passes
 
     # -- starts -----------------------------------------------------------------------
 
@@ -419,8 +423,7 @@ class World:
         commands = self._commands
         commands[0] = v_right
         commands[1] = v_left
-        bad = kernels.step_worlds(self._state, self.scored, self._heading, self._heading_yaw,
-                                  self.physics, commands)
+        bad = kernels.step_worlds(*self.arrays, commands)
         if bad >= 0:
             row, column = divmod(bad, self.n)
             name = 'v_right' if row == 0 else 'v_left'
@@ -429,8 +432,9 @@ class World:
 
     @property
     def arrays(self) -> tuple[np.ndarray, ...]:
-        """(state, scored, heading, heading_yaw, physics): what a kernel steps a world with."""
-        return self._state, self.scored, self._heading, self._heading_yaw, self.physics
+        """(state, scored, heading, heading_yaw, physics, scratch): what a kernel steps with."""
+        return (self._state, self.scored, self._heading, self._heading_yaw, self.physics,
+                self._scratch)
 
     def heading(self) -> np.ndarray:
         """
