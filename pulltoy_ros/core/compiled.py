@@ -42,7 +42,8 @@ def call_every_kernel() -> None:
     k.refresh_headings(state, heading, heading_yaw)
     index = np.zeros(n, dtype=np.int64)
     features = np.zeros((4, n))
-    k.observe_worlds(state, heading, heading_yaw, o, index, features)
+    observed = np.zeros((k.OBSERVED_ROWS, n))
+    k.observe_worlds(state, heading, heading_yaw, o, index, observed, features)
     k.angle_bins_of(features[0], features[1], index)
     k.distance_rings(features[0], o[k.O_EDGES:], index)
     flags = np.zeros(n, dtype=np.bool_)
@@ -65,8 +66,8 @@ def call_every_kernel() -> None:
     k.apply_td(table.T, states, states, values, 0.1, sums, counts)
     ints = np.zeros((k.INT_ROWS, n), dtype=np.int64)
     floats = np.zeros((k.FLOAT_ROWS, n))
-    k.train_step(state, scored, heading, heading_yaw, p, scratch, ints, floats, table, sums,
-                 counts, np.zeros((k.STATE_SIZE, 2 * n)), 0, o, r,
+    k.train_step(state, scored, heading, heading_yaw, p, scratch, ints, floats, observed,
+                 table, sums, counts, np.zeros((k.STATE_SIZE, 2 * n)), 0, o, r,
                  np.zeros((2, k.ACTION_COLUMNS)), np.zeros(3))
     k.decide(table, ints, floats, 0, values, states, 0.0)
 

@@ -107,7 +107,7 @@ class StateSpace:
         index = np.empty(n, dtype=np.intp)
         features = np.empty((4, n))
         kernels.observe_worlds(state, np.empty((2, n)), np.full(n, np.nan), self.parameters,
-                               index, features)
+                               index, np.empty((kernels.OBSERVED_ROWS, n)), features)
         return Observation(index, *features)
 
     def decode(self, index) -> tuple[np.ndarray, ...]:

@@ -664,7 +664,7 @@ EDGE_COS = np.cos(np.radians(EDGE_DEGREES))
 EDGE_SIN = np.sin(np.radians(EDGE_DEGREES))
 
 
-@kernel
+@inlined
 def angle_bin(x, y):
     """
     Bin 0..11 of the direction of (x, y): 30 deg wide, bin 0 centred ahead, CCW.
@@ -675,18 +675,13 @@ def angle_bin(x, y):
     # Upper half-plane (angles in [0, pi]): the number of edges at or below the angle.
     # Lower half-plane (angles in (-pi, 0)): 12 minus the number of edges strictly below
     # the angle's magnitude. (-0.0 counts as upper, as atan2(-0.0, x > 0) = -0.0 -> bin 0.)
-    if y >= 0.0:
-        count = 0
-        for k in range(6):
-            if y * EDGE_COS[k] - x * EDGE_SIN[k] >= 0.0:
-                count += 1
-        return count
-    mirrored = -y
-    count = 0
+    # Both counts, then a select: no branch, so a loop over worlds stays SIMD.
+    upper = 0
+    lower = 0
     for k in range(6):
-        if mirrored * EDGE_COS[k] - x * EDGE_SIN[k] > 0.0:
-            count += 1
-    return (ANGLE_BINS - count) % ANGLE_BINS
+        upper += 1 if y * EDGE_COS[k] - x * EDGE_SIN[k] >= 0.0 else 0
+        lower += 1 if -y * EDGE_COS[k] - x * EDGE_SIN[k] > 0.0 else 0
+    return upper if y >= 0.0 else (ANGLE_BINS - lower) % ANGLE_BINS
 
 
 @kernel
@@ -711,23 +706,23 @@ def distance_rings(distances, edges, rings):
         rings[i] = distance_ring(distances[i], edges, 0, edges.size)
 
 
-@kernel
+@inlined
 def velocity_class(vx, vy, line_x, line_y, still_squared):
     """
     Return the class of a ball velocity: 0 still, else against the robot->ball line.
 
     1 away, 2 crossing to the left, 3 towards, 4 crossing to the right.
     """
-    if not vx * vx + vy * vy >= still_squared:
-        return 0
     along = vx * line_x + vy * line_y
     across = line_x * vy - line_y * vx
     if abs(along) >= abs(across):
-        return 3 if along <= 0.0 else 1
-    return 4 if across <= 0.0 else 2
+        moving = 3 if along <= 0.0 else 1
+    else:
+        moving = 4 if across <= 0.0 else 2
+    return moving if vx * vx + vy * vy >= still_squared else 0
 
 
-@kernel
+@inlined
 def target_vectors(state, o, w, cos_yaw, sin_yaw):
     """Vectors (world frame) from world w's front edge centre to its ball and to the goal."""
     half = o[O_ROBOT_HALF]
@@ -737,50 +732,97 @@ def target_vectors(state, o, w, cos_yaw, sin_yaw):
             o[O_GOAL_X] - front_x, o[O_GOAL_Y] - front_y)
 
 
-@kernel
+@inlined
 def to_robot_frame(dx, dy, cos_yaw, sin_yaw):
     """Turn a world-frame vector into the robot frame (x ahead, y to the left)."""
     return cos_yaw * dx + sin_yaw * dy, cos_yaw * dy - sin_yaw * dx
 
 
-@kernel
-def observe_world(state, o, w, cos_yaw, sin_yaw):
-    """
-    Discrete state of world w and its distances: (index, d_b, d_g, ball x, y, goal x, y).
+# Rows of an observation pass's float output (:func:`observe_pass`).
+(OBS_BALL_DISTANCE, OBS_GOAL_DISTANCE, OBS_BALL_X, OBS_BALL_Y, OBS_GOAL_X,
+ OBS_GOAL_Y) = range(6)
+OBSERVED_ROWS = 6
 
-    The last four are the robot-frame vectors to ball and goal (for the action mapping
-    and the rewards).
+
+@inlined
+def ring_strides(o):
+    """Index steps of one ball and one goal distance ring (the index's mixed radix)."""
+    return ANGLE_BINS * (int(o[O_GOAL_EDGES]) + 1) * VELOCITY_CLASSES, VELOCITY_CLASSES
+
+
+@inlined
+def observe_directions(state, o, w, cos_yaw, sin_yaw):
+    """
+    World w's state index without its distance rings, and its distances and vectors.
+
+    Returns (index with both rings 0, d_b, d_g, ball x, y, goal x, y): the last four are
+    the robot-frame vectors to ball and goal (for the action mapping and the rewards).
     """
     ball_dx, ball_dy, goal_dx, goal_dy = target_vectors(state, o, w, cos_yaw, sin_yaw)
     ball_x, ball_y = to_robot_frame(ball_dx, ball_dy, cos_yaw, sin_yaw)
     goal_x, goal_y = to_robot_frame(goal_dx, goal_dy, cos_yaw, sin_yaw)
-    ball_distance = math.sqrt(ball_dx * ball_dx + ball_dy * ball_dy)
-    goal_distance = math.sqrt(goal_dx * goal_dx + goal_dy * goal_dy)
-    ball_count = int(o[O_BALL_EDGES])
-    goal_count = int(o[O_GOAL_EDGES])
-    index = angle_bin(ball_x, ball_y) * (ball_count + 1)
-    index += distance_ring(ball_distance, o, O_EDGES, ball_count)
-    index = index * ANGLE_BINS + angle_bin(goal_x, goal_y)
-    index = index * (goal_count + 1) + distance_ring(goal_distance, o, O_EDGES + ball_count,
-                                                     goal_count)
+    index = angle_bin(ball_x, ball_y) * (int(o[O_BALL_EDGES]) + 1) * ANGLE_BINS
+    index = (index + angle_bin(goal_x, goal_y)) * (int(o[O_GOAL_EDGES]) + 1)
     index = index * VELOCITY_CLASSES + velocity_class(
         state[BALL_VX, w], state[BALL_VY, w], ball_dx, ball_dy, o[O_STILL_SQUARED])
+    return (index, math.sqrt(ball_dx * ball_dx + ball_dy * ball_dy),
+            math.sqrt(goal_dx * goal_dx + goal_dy * goal_dy), ball_x, ball_y, goal_x, goal_y)
+
+
+@kernel
+def observe_world(state, o, w, cos_yaw, sin_yaw):
+    """Discrete state of world w and its distances: (index, d_b, d_g, ball x, y, goal x, y)."""
+    index, ball_distance, goal_distance, ball_x, ball_y, goal_x, goal_y = \
+        observe_directions(state, o, w, cos_yaw, sin_yaw)
+    ball_count = int(o[O_BALL_EDGES])
+    ball_stride, goal_stride = ring_strides(o)
+    index += ball_stride * distance_ring(ball_distance, o, O_EDGES, ball_count)
+    index += goal_stride * distance_ring(goal_distance, o, O_EDGES + ball_count,
+                                         int(o[O_GOAL_EDGES]))
     return index, ball_distance, goal_distance, ball_x, ball_y, goal_x, goal_y
 
 
 @kernel
-def observe_worlds(state, heading, heading_yaw, o, index, features):
+def observe_pass(state, heading, o, index, observed):
+    """
+    :func:`observe_world` of every world as passes: ``index`` (N,), ``observed`` (6, N).
+
+    The headings must be fresh. The first pass (directions, distances) is SIMD across
+    worlds; then one pass per distance edge adds its ring.
+    """
+    n = state.shape[1]
+    for w in range(n):
+        (index[w], observed[OBS_BALL_DISTANCE, w], observed[OBS_GOAL_DISTANCE, w],
+         observed[OBS_BALL_X, w], observed[OBS_BALL_Y, w], observed[OBS_GOAL_X, w],
+         observed[OBS_GOAL_Y, w]) = observe_directions(state, o, w, heading[0, w],
+                                                       heading[1, w])
+    ball_count = int(o[O_BALL_EDGES])
+    ball_stride, goal_stride = ring_strides(o)
+    for k in range(ball_count):
+        edge = o[O_EDGES + k]
+        for w in range(n):
+            index[w] += ball_stride if observed[OBS_BALL_DISTANCE, w] >= edge else 0
+    for k in range(int(o[O_GOAL_EDGES])):
+        edge = o[O_EDGES + ball_count + k]
+        for w in range(n):
+            index[w] += goal_stride if observed[OBS_GOAL_DISTANCE, w] >= edge else 0
+
+
+@kernel
+def observe_worlds(state, heading, heading_yaw, o, index, observed, features):
     """
     Observe every world: ``index`` (N,) and ``features`` (4, N) ball angle, d_b, goal angle, d_g.
 
-    The angles (atan2, for the API and the nodes) are not used by the index.
+    ``observed`` (6, N) is the pass's scratch. The angles (atan2, for the API and the
+    nodes) are not used by the index.
     """
+    refresh_headings(state, heading, heading_yaw)
+    observe_pass(state, heading, o, index, observed)
     for w in range(state.shape[1]):
-        fresh_heading(state, heading, heading_yaw, w)
-        (index[w], features[1, w], features[3, w], ball_x, ball_y, goal_x,
-         goal_y) = observe_world(state, o, w, heading[0, w], heading[1, w])
-        features[0, w] = math.atan2(ball_y, ball_x)
-        features[2, w] = math.atan2(goal_y, goal_x)
+        features[0, w] = math.atan2(observed[OBS_BALL_Y, w], observed[OBS_BALL_X, w])
+        features[1, w] = observed[OBS_BALL_DISTANCE, w]
+        features[2, w] = math.atan2(observed[OBS_GOAL_Y, w], observed[OBS_GOAL_X, w])
+        features[3, w] = observed[OBS_GOAL_DISTANCE, w]
 
 
 # -- rewards --------------------------------------------------------------------------------
@@ -956,9 +998,9 @@ def apply_td(values, states, actions, errors, alpha, sums, counts):
 # -- the fused training step ----------------------------------------------------------------
 
 # Rows of the trainer's per-world integer array (trainer.TrainingWorlds.ints).
-(I_HELD_STATE, I_HELD_ACTION, I_STEPS, I_CAUGHT_BEFORE, I_INDEX, I_DONE, I_DUE,
- I_FINISHED_STEPS) = range(8)
-INT_ROWS = 8
+(I_HELD_STATE, I_HELD_ACTION, I_STEPS, I_CAUGHT_BEFORE, I_INDEX, I_DONE, I_ENDS, I_DUE,
+ I_FINISHED_STEPS) = range(9)
+INT_ROWS = 9
 # Rows of its per-world float array.
 (F_HELD_REWARD, F_HELD_DISCOUNT, F_RETURN, F_SUCCESS, F_ERROR, F_FINISHED_RETURN,
  F_FINISHED_SUCCESS) = range(7)
@@ -997,50 +1039,51 @@ def close_period(state, r, w, index, ball_distance, goal_distance, goal_x, goal_
 
 
 @kernel
-def train_step(state, scored, heading, heading_yaw, p, scratch, ints, floats, values, sums,
-               counts, pool, cursor, o, r, actions, learn):
-    """
-    One training period of every world (trainer docstring), up to the new decisions.
-
-    Each world drives its held action's Pulltoy wheels for a period, is observed and
-    rewarded; the decisions that end (new state index, or episode end) are learned from
-    by the held-action update (TD errors from the values before the step, duplicates
-    averaged: :func:`apply_td`); finished worlds restart from ``pool`` columns, from
-    ``cursor`` on, in world order. Returns (due, finished, cursor): the due worlds are
-    ``ints[I_DUE, :due]``, the finished episodes' return, success and steps are
-    ``floats[F_FINISHED_RETURN / F_FINISHED_SUCCESS, :finished]`` and
-    ``ints[I_FINISHED_STEPS, :finished]``, in world order.
-    """
-    speed = learn[L_SPEED]
-    gamma = learn[L_GAMMA]
-    due = 0
+def begin_training_period(state, heading, heading_yaw, p, scratch, ints, o, actions, speed):
+    """Set every world up to drive its held action's Pulltoy wheels for a period."""
     for w in range(state.shape[1]):
         fresh_heading(state, heading, heading_yaw, w)
         right, left = action_wheels(state, o, w, heading[0, w], heading[1, w], actions,
                                     ints[I_HELD_ACTION, w], speed)
         begin_period(state, heading, heading_yaw, scratch, p, w, right, left)
-    advance_worlds(state, scored, heading, heading_yaw, p, scratch)
+
+
+@kernel
+def close_training_period(state, heading, o, r, ints, floats, observed, values, gamma):
+    """Observe and reward every world; mark the decisions that end, with their TD errors."""
+    observe_pass(state, heading, o, ints[I_INDEX], observed)
     for w in range(state.shape[1]):
-        index, ball_distance, goal_distance, _, _, goal_x, goal_y = observe_world(
-            state, o, w, heading[0, w], heading[1, w])
         _, _, done, success, ends, error = close_period(
-            state, r, w, index, ball_distance, goal_distance, goal_x, goal_y, ints, floats,
-            values, gamma)
+            state, r, w, ints[I_INDEX, w], observed[OBS_BALL_DISTANCE, w],
+            observed[OBS_GOAL_DISTANCE, w], observed[OBS_GOAL_X, w], observed[OBS_GOAL_Y, w],
+            ints, floats, values, gamma)
         floats[F_SUCCESS, w] = 1.0 if success else 0.0
-        ints[I_INDEX, w] = index
         ints[I_DONE, w] = 1 if done else 0
-        if ends:  # its TD error is from the values before this step's updates
-            floats[F_ERROR, due] = error
+        ints[I_ENDS, w] = 1 if ends else 0
+        floats[F_ERROR, w] = error  # from the values before this step's updates
+
+
+@kernel
+def learn_and_restart(state, scored, heading, heading_yaw, ints, floats, values, sums,
+                      counts, pool, cursor, o, alpha):
+    """
+    End a training period, serially: list the due worlds, update, restart the finished.
+
+    The due worlds (the decisions that end) are listed in world order; their updates
+    average duplicates, as :func:`apply_td` does; finished worlds restart from ``pool``
+    columns from ``cursor`` on. Returns (due, finished, cursor), as :func:`train_step`.
+    """
+    due = 0
+    for w in range(state.shape[1]):
+        if ints[I_ENDS, w]:
             ints[I_DUE, due] = w
             due += 1
-    # The updates, duplicates averaged, as apply_td does.
     width = values.shape[1]
     for i in range(due):
         w = ints[I_DUE, i]
         flat = ints[I_HELD_STATE, w] * width + ints[I_HELD_ACTION, w]
-        sums[flat] += floats[F_ERROR, i]
+        sums[flat] += floats[F_ERROR, w]
         counts[flat] += 1
-    alpha = learn[L_ALPHA]
     for i in range(due):
         w = ints[I_DUE, i]
         action = ints[I_HELD_ACTION, w]
@@ -1070,6 +1113,30 @@ def train_step(state, scored, heading, heading_yaw, p, scratch, ints, floats, va
         floats[F_RETURN, w] = 0.0
         ints[I_INDEX, w] = observe_world(state, o, w, heading[0, w], heading[1, w])[0]
     return due, finished, cursor
+
+
+@kernel
+def train_step(state, scored, heading, heading_yaw, p, scratch, ints, floats, observed,
+               values, sums, counts, pool, cursor, o, r, actions, learn):
+    """
+    One training period of every world (trainer docstring), up to the new decisions.
+
+    Each world drives its held action's Pulltoy wheels for a period, is observed and
+    rewarded; the decisions that end (new state index, or episode end) are learned from
+    by the held-action update (TD errors from the values before the step, duplicates
+    averaged: :func:`apply_td`); finished worlds restart from ``pool`` columns, from
+    ``cursor`` on, in world order. Returns (due, finished, cursor): the due worlds are
+    ``ints[I_DUE, :due]``, the finished episodes' return, success and steps are
+    ``floats[F_FINISHED_RETURN / F_FINISHED_SUCCESS, :finished]`` and
+    ``ints[I_FINISHED_STEPS, :finished]``, in world order.
+    """
+    begin_training_period(state, heading, heading_yaw, p, scratch, ints, o, actions,
+                          learn[L_SPEED])
+    advance_worlds(state, scored, heading, heading_yaw, p, scratch)
+    close_training_period(state, heading, o, r, ints, floats, observed, values,
+                          learn[L_GAMMA])
+    return learn_and_restart(state, scored, heading, heading_yaw, ints, floats, values, sums,
+                             counts, pool, cursor, o, learn[L_ALPHA])
 
 
 @kernel

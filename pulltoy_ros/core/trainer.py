@@ -35,6 +35,7 @@ from pulltoy_ros.core.compiled import compile_kernels
 from pulltoy_ros.core.discretize import Observation
 from pulltoy_ros.core.episodes import Play, play, Policy, Problem, pulltoy_policy, Starts
 from pulltoy_ros.core.qlearning import generators, HeldActions, initial_table
+from pulltoy_ros.core.rows import world_rows
 from pulltoy_ros.core.world import World, WorldConfig
 
 
@@ -176,8 +177,9 @@ class TrainingWorlds:
         self.world = World(problem.world, n)
         self.world.reset(rngs.world, problem.scenario)
         self.starts = Starts(problem, self.world, rngs.world, n)
-        self.ints = np.zeros((kernels.INT_ROWS, n), dtype=np.int64)
-        self.floats = np.zeros((kernels.FLOAT_ROWS, n))
+        self.ints = world_rows((kernels.INT_ROWS, n), np.int64)
+        self.floats = world_rows((kernels.FLOAT_ROWS, n))
+        self.observed = world_rows((kernels.OBSERVED_ROWS, n))  # the observation pass's
         self.ints[kernels.I_INDEX] = problem.observe(self.world.state).index
         self.ints[kernels.I_HELD_STATE] = -1
         self.sums = np.zeros(table.size)
@@ -199,8 +201,8 @@ class TrainingWorlds:
         self.starts.reserve(world.n)
         self.learn[kernels.L_ALPHA] = problem.args.step_size(episodes)
         due, finished, self.starts.cursor = kernels.train_step(
-            *world.arrays, self.ints, self.floats, self.values, self.sums, self.counts,
-            self.starts.pool, self.starts.cursor, problem.space.parameters,
+            *world.arrays, self.ints, self.floats, self.observed, self.values, self.sums,
+            self.counts, self.starts.pool, self.starts.cursor, problem.space.parameters,
             problem.rewards.parameters, self.actions, self.learn)
         result = None
         if finished:

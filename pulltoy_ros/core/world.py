@@ -120,6 +120,7 @@ from pulltoy_ros.core.errors import ConfigError, parse_choice
 from pulltoy_ros.core.geometry import bearing, wrap_angle
 from pulltoy_ros.core.kernels import (  # noqa: F401 - the state rows are this module's API
     BALL_VX, BALL_VY, BALL_X, BALL_Y, ROBOT_X, ROBOT_Y, ROBOT_YAW, STATE_SIZE, V_LEFT, V_RIGHT)
+from pulltoy_ros.core.rows import world_rows
 
 
 # Fields that may be inf: instant wheels, no spin limit, a robot no ball can move.
@@ -322,17 +323,18 @@ class World:
     @state.setter
     def state(self, value: np.ndarray) -> None:
         """Replace the state by a copy of a (9, N) one (N may change); scores are cleared."""
-        value = np.array(value, dtype=np.float64, order='C')
+        value = np.asarray(value, dtype=np.float64)
         if value.ndim != 2 or value.shape[0] != STATE_SIZE or value.shape[1] < 1:
             raise ConfigError(f'World.state must have shape ({STATE_SIZE}, N), got {value.shape}')
-        self._state = value
         self.n = value.shape[1]
-        self.scored = np.zeros(self.n, dtype=np.int8)
+        self._state = world_rows(value.shape)
+        self._state[...] = value
+        self.scored = world_rows(self.n, np.int8)
         # cos and sin of the yaws in _heading_yaw (NaN: not computed), kept by the kernels.
-        self._heading = np.zeros((2, self.n))
-        self._heading_yaw = np.full(self.n, np.nan)
-        self._commands = np.zeros((2, self.n))
-        self._scratch = np.zeros((kernels.SCRATCH_ROWS, self.n))  # the kernels' passes
+        self._heading = world_rows((2, self.n))
+        self._heading_yaw = world_rows(self.n, fill=np.nan)
+        self._commands = world_rows((2, self.n))
+        self._scratch = world_rows((kernels.SCRATCH_ROWS, self.n))  # the kernels' passes
 
     # -- starts -----------------------------------------------------------------------
 
