@@ -397,32 +397,35 @@ def limit_turn(limit, right, left):
 
 
 @inlined
-def begin_period(state, heading, heading_yaw, s, q, w, command_right, command_left):
+def begin_period(heading, s, top_speed, w, command_right, command_left):
     """
     Set world w up for a period under commanded wheel speeds (World docstring).
 
-    The commands are scaled to the top speed keeping their ratio. Wheels that follow
-    their command at once keep it, and one half-turn, for every substep.
+    The commands are scaled to the top speed keeping their ratio. The heading must be
+    fresh. Wheels that follow their command at once then take :func:`hold_command`.
     """
-    fresh_heading(state, heading, heading_yaw, w)
     s[S_COS, w] = heading[0, w]
     s[S_SIN, w] = heading[1, w]
-    scale = max(1.0, max(abs(command_right), abs(command_left)) / q[P_MAX_SPEED])
-    target_right = command_right / scale
-    target_left = command_left / scale
+    scale = max(1.0, max(abs(command_right), abs(command_left)) / top_speed)
+    s[S_TARGET_RIGHT, w] = command_right / scale
+    s[S_TARGET_LEFT, w] = command_left / scale
+    s[S_TURNED, w] = 0.0
+
+
+@kernel
+def hold_commands(state, s, q):
+    """Wheels that follow their command at once: keep it, and one half-turn, every substep."""
     if q[P_INSTANT] == 0.0:
-        s[S_TARGET_RIGHT, w] = target_right
-        s[S_TARGET_LEFT, w] = target_left
-        s[S_TURNED, w] = 0.0
         return
-    right, left = limit_turn(q[P_TURN_LIMIT], target_right, target_left)
-    state[V_RIGHT, w] = right
-    state[V_LEFT, w] = left
-    angular = (right - left) * q[P_INV_SEPARATION]
-    s[S_LINEAR, w] = (right + left) * 0.5
-    s[S_ANGULAR, w] = angular
-    s[S_TURN_COS, w], s[S_TURN_SIN, w] = half_turn(angular * q[P_HALF_H])
-    s[S_TURNED, w] = angular * q[P_PERIOD]
+    for w in range(state.shape[1]):
+        right, left = limit_turn(q[P_TURN_LIMIT], s[S_TARGET_RIGHT, w], s[S_TARGET_LEFT, w])
+        state[V_RIGHT, w] = right
+        state[V_LEFT, w] = left
+        angular = (right - left) * q[P_INV_SEPARATION]
+        s[S_LINEAR, w] = (right + left) * 0.5
+        s[S_ANGULAR, w] = angular
+        s[S_TURN_COS, w], s[S_TURN_SIN, w] = half_turn(angular * q[P_HALF_H])
+        s[S_TURNED, w] = angular * q[P_PERIOD]
 
 
 @inlined
@@ -562,9 +565,11 @@ def step_worlds(state, scored, heading, heading_yaw, p, scratch, commands):
     bad = first_bad_command(commands)
     if bad >= 0:
         return bad
+    refresh_headings(state, heading, heading_yaw)
+    top_speed = p[P_MAX_SPEED]
     for w in range(state.shape[1]):
-        begin_period(state, heading, heading_yaw, scratch, p, w, commands[0, w],
-                     commands[1, w])
+        begin_period(heading, scratch, top_speed, w, commands[0, w], commands[1, w])
+    hold_commands(state, scratch, p)
     advance_worlds(state, scored, heading, heading_yaw, p, scratch)
     return -1
 
@@ -832,41 +837,52 @@ TASK_BALL, TASK_BALL_TO_GOAL, TASK_OFFENSE, TASK_DEFENSE = range(4)
 (R_TASK, R_CATCH, R_REACH, R_HALF_LENGTH, R_GOAL_HALF_WIDTH, R_OWN_GOAL_X, R_OWN_GOAL_Y,
  R_CRITERION_TAN, R_CRITERION_COS_SQUARED, R_TIME_LIMIT) = range(10)
 REWARDS_SIZE = 10
+# The reward parameters as values (see Substep): a loop that reads them stays SIMD.
+Rewards = collections.namedtuple('Rewards', (
+    'task', 'catch', 'reach', 'half_length', 'goal_half_width', 'own_goal_x', 'own_goal_y',
+    'criterion_tan', 'criterion_cos_squared', 'time_limit'))
 
 
-@kernel
-def reward_of(state, r, w, ball_distance, goal_distance, goal_x, goal_y, caught_before):
+@inlined
+def reward_constants(r):
+    return Rewards(int(r[R_TASK]), r[R_CATCH], r[R_REACH], r[R_HALF_LENGTH],
+                   r[R_GOAL_HALF_WIDTH], r[R_OWN_GOAL_X], r[R_OWN_GOAL_Y],
+                   r[R_CRITERION_TAN], r[R_CRITERION_COS_SQUARED], int(r[R_TIME_LIMIT]))
+
+
+@inlined
+def reward_of(state, c, w, ball_distance, goal_distance, goal_x, goal_y, caught_before):
     """
     (reward, terminated, success, caught) of the period that led to world w's state.
 
-    ``goal_x``/``goal_y`` is the robot-frame vector to the opponent goal; ``caught_before``
-    the first-catch memory of the episode (ball_to_goal), updated by the caller from the
-    returned ``caught``.
+    ``c`` is :func:`reward_constants`; ``goal_x``/``goal_y`` is the robot-frame vector to
+    the opponent goal; ``caught_before`` the first-catch memory of the episode
+    (ball_to_goal), updated by the caller from the returned ``caught``.
     """
-    task = int(r[R_TASK])
-    caught = ball_distance < r[R_CATCH]
+    task = c.task
+    caught = ball_distance < c.catch
     if task == TASK_BALL:
         return (1.0 if caught else 0.0), caught, caught, caught
-    near = goal_distance < r[R_REACH]
-    in_mouth = abs(state[BALL_Y, w]) < r[R_GOAL_HALF_WIDTH]
-    scored = in_mouth and state[BALL_X, w] >= r[R_HALF_LENGTH]
-    own_goal = in_mouth and state[BALL_X, w] <= -r[R_HALF_LENGTH]
+    near = goal_distance < c.reach
+    in_mouth = abs(state[BALL_Y, w]) < c.goal_half_width
+    scored = in_mouth and state[BALL_X, w] >= c.half_length
+    own_goal = in_mouth and state[BALL_X, w] <= -c.half_length
     if task == TASK_BALL_TO_GOAL:
         win = (caught and near) or scored
         reward = 2.0 if win else (1.0 if caught and not caught_before else 0.0)
         return reward, win or own_goal, win, caught
     if task == TASK_OFFENSE:
         # Heading within 30 deg of the direction to the goal.
-        good = goal_x > 0.0 and abs(goal_y) < r[R_CRITERION_TAN] * goal_x
+        good = goal_x > 0.0 and abs(goal_y) < c.criterion_tan * goal_x
     else:
         # Angle at the ball between robot centre and own goal centre below 30 deg: the
         # cosine, squared to avoid the square roots (the dot product must be > 0).
         rx = state[ROBOT_X, w] - state[BALL_X, w]
         ry = state[ROBOT_Y, w] - state[BALL_Y, w]
-        gx = r[R_OWN_GOAL_X] - state[BALL_X, w]
-        gy = r[R_OWN_GOAL_Y] - state[BALL_Y, w]
+        gx = c.own_goal_x - state[BALL_X, w]
+        gy = c.own_goal_y - state[BALL_Y, w]
         dot = rx * gx + ry * gy
-        good = dot > 0 and dot * dot > r[R_CRITERION_COS_SQUARED] * (
+        good = dot > 0 and dot * dot > c.criterion_cos_squared * (
             rx * rx + ry * ry) * (gx * gx + gy * gy)
     if caught or scored:
         reward = 2.0 if near or scored else (1.0 if good else 0.0)
@@ -883,6 +899,7 @@ def rewards_worlds(state, heading, heading_yaw, o, r, distances, caught_before, 
     ``out`` (3, N) receives reward, terminated and success; ``caught_before`` (bool) is
     updated in place.
     """
+    constants = reward_constants(r)
     for w in range(state.shape[1]):
         fresh_heading(state, heading, heading_yaw, w)
         goal_x = 0.0
@@ -891,7 +908,8 @@ def rewards_worlds(state, heading, heading_yaw, o, r, distances, caught_before, 
             _, _, goal_dx, goal_dy = target_vectors(state, o, w, heading[0, w], heading[1, w])
             goal_x, goal_y = to_robot_frame(goal_dx, goal_dy, heading[0, w], heading[1, w])
         reward, terminated, success, caught = reward_of(
-            state, r, w, distances[0, w], distances[1, w], goal_x, goal_y, caught_before[w])
+            state, constants, w, distances[0, w], distances[1, w], goal_x, goal_y,
+            caught_before[w])
         caught_before[w] = caught_before[w] or caught
         out[0, w] = reward
         out[1, w] = 1.0 if terminated else 0.0
@@ -998,9 +1016,9 @@ def apply_td(values, states, actions, errors, alpha, sums, counts):
 # -- the fused training step ----------------------------------------------------------------
 
 # Rows of the trainer's per-world integer array (trainer.TrainingWorlds.ints).
-(I_HELD_STATE, I_HELD_ACTION, I_STEPS, I_CAUGHT_BEFORE, I_INDEX, I_DONE, I_ENDS, I_DUE,
- I_FINISHED_STEPS) = range(9)
-INT_ROWS = 9
+(I_HELD_STATE, I_HELD_ACTION, I_STEPS, I_CAUGHT_BEFORE, I_INDEX, I_TERMINATED, I_DONE,
+ I_ENDS, I_DUE, I_FINISHED_STEPS) = range(10)
+INT_ROWS = 10
 # Rows of its per-world float array.
 (F_HELD_REWARD, F_HELD_DISCOUNT, F_RETURN, F_SUCCESS, F_ERROR, F_FINISHED_RETURN,
  F_FINISHED_SUCCESS) = range(7)
@@ -1010,57 +1028,61 @@ L_ALPHA, L_GAMMA, L_SPEED = range(3)
 
 
 @inlined
-def close_period(state, r, w, index, ball_distance, goal_distance, goal_x, goal_y, ints,
-                 floats, values, gamma):
+def book_period(state, c, w, index, ball_distance, goal_distance, goal_x, goal_y, ints,
+                floats, gamma):
     """
     Book world w's period into its rows: reward, episode end, the held decision's sum.
 
-    Returns (reward, terminated, done, success, ends, error): ``ends`` when the held
-    decision ends (new state ``index``, or episode end), ``error`` its TD error of eq.
-    (1.3) from the values as they are (0.0 when it does not end).
+    Returns (reward, terminated, done, success, ends): ``ends`` when the held decision
+    ends (new state ``index``, or episode end); its TD error is :func:`held_error`.
     """
     reward, terminated, success, caught = reward_of(
-        state, r, w, ball_distance, goal_distance, goal_x, goal_y,
+        state, c, w, ball_distance, goal_distance, goal_x, goal_y,
         ints[I_CAUGHT_BEFORE, w] != 0)
-    if caught:
-        ints[I_CAUGHT_BEFORE, w] = 1
-    ints[I_STEPS, w] += 1
+    ints[I_CAUGHT_BEFORE, w] = 1 if caught else ints[I_CAUGHT_BEFORE, w]
+    steps = ints[I_STEPS, w] + 1
+    ints[I_STEPS, w] = steps
     floats[F_RETURN, w] += reward
-    done = terminated or ints[I_STEPS, w] >= int(r[R_TIME_LIMIT])
+    done = terminated or steps >= c.time_limit
     floats[F_HELD_REWARD, w] += floats[F_HELD_DISCOUNT, w] * reward
     floats[F_HELD_DISCOUNT, w] *= gamma
-    ends = done or index != ints[I_HELD_STATE, w]
-    error = 0.0
-    if ends:
-        bootstrap = 0.0 if terminated else row_max(values, index)
-        error = (floats[F_HELD_REWARD, w] + floats[F_HELD_DISCOUNT, w] * bootstrap
-                 - values[ints[I_HELD_STATE, w], ints[I_HELD_ACTION, w]])
-    return reward, terminated, done, success, ends, error
+    return reward, terminated, done, success, done or index != ints[I_HELD_STATE, w]
+
+
+@inlined
+def held_error(values, ints, floats, w, index, terminated):
+    """TD error of eq. (1.3) of world w's held decision, ending in ``index``, from the values."""
+    bootstrap = 0.0 if terminated else row_max(values, index)
+    return (floats[F_HELD_REWARD, w] + floats[F_HELD_DISCOUNT, w] * bootstrap
+            - values[ints[I_HELD_STATE, w], ints[I_HELD_ACTION, w]])
 
 
 @kernel
 def begin_training_period(state, heading, heading_yaw, p, scratch, ints, o, actions, speed):
     """Set every world up to drive its held action's Pulltoy wheels for a period."""
+    refresh_headings(state, heading, heading_yaw)
+    top_speed = p[P_MAX_SPEED]
     for w in range(state.shape[1]):
-        fresh_heading(state, heading, heading_yaw, w)
         right, left = action_wheels(state, o, w, heading[0, w], heading[1, w], actions,
                                     ints[I_HELD_ACTION, w], speed)
-        begin_period(state, heading, heading_yaw, scratch, p, w, right, left)
+        begin_period(heading, scratch, top_speed, w, right, left)
+    hold_commands(state, scratch, p)
 
 
 @kernel
-def close_training_period(state, heading, o, r, ints, floats, observed, values, gamma):
-    """Observe and reward every world; mark the decisions that end, with their TD errors."""
+def close_training_period(state, heading, o, r, ints, floats, observed, gamma):
+    """Observe and reward every world; mark the decisions that end."""
     observe_pass(state, heading, o, ints[I_INDEX], observed)
+    c = reward_constants(r)
     for w in range(state.shape[1]):
-        _, _, done, success, ends, error = close_period(
-            state, r, w, ints[I_INDEX, w], observed[OBS_BALL_DISTANCE, w],
+        _, terminated, done, success, ends = book_period(
+            state, c, w, ints[I_INDEX, w], observed[OBS_BALL_DISTANCE, w],
             observed[OBS_GOAL_DISTANCE, w], observed[OBS_GOAL_X, w], observed[OBS_GOAL_Y, w],
-            ints, floats, values, gamma)
+            ints, floats, gamma)
         floats[F_SUCCESS, w] = 1.0 if success else 0.0
+        ints[I_TERMINATED, w] = 1 if terminated else 0
         ints[I_DONE, w] = 1 if done else 0
         ints[I_ENDS, w] = 1 if ends else 0
-        floats[F_ERROR, w] = error  # from the values before this step's updates
 
 
 @kernel
@@ -1078,6 +1100,11 @@ def learn_and_restart(state, scored, heading, heading_yaw, ints, floats, values,
         if ints[I_ENDS, w]:
             ints[I_DUE, due] = w
             due += 1
+    # All TD errors from the values before this step's updates.
+    for i in range(due):
+        w = ints[I_DUE, i]
+        floats[F_ERROR, w] = held_error(values, ints, floats, w, ints[I_INDEX, w],
+                                        ints[I_TERMINATED, w] != 0)
     width = values.shape[1]
     for i in range(due):
         w = ints[I_DUE, i]
@@ -1133,8 +1160,7 @@ def train_step(state, scored, heading, heading_yaw, p, scratch, ints, floats, ob
     begin_training_period(state, heading, heading_yaw, p, scratch, ints, o, actions,
                           learn[L_SPEED])
     advance_worlds(state, scored, heading, heading_yaw, p, scratch)
-    close_training_period(state, heading, o, r, ints, floats, observed, values,
-                          learn[L_GAMMA])
+    close_training_period(state, heading, o, r, ints, floats, observed, learn[L_GAMMA])
     return learn_and_restart(state, scored, heading, heading_yaw, ints, floats, values, sums,
                              counts, pool, cursor, o, learn[L_ALPHA])
 
@@ -1163,8 +1189,8 @@ def agent_step(state, heading, heading_yaw, o, r, values, ints, floats, gamma, a
     ``starting``: the state begins an episode (no reward; a decision is due). Else the
     period's reward and episode end are tracked in ``ints`` / ``floats`` (the trainer's
     rows), collected into the held decision, and, with ``learning``, a decision that ends
-    (new state index, or episode end) is learned from (:func:`close_period`, as in
-    :func:`train_step`). Returns
+    (new state index, or episode end) is learned from (:func:`book_period` and
+    :func:`held_error`, as in :func:`train_step`). Returns
     (index, ball angle, d_b, goal angle, reward, terminated, truncated, success, due);
     ``ints[I_INDEX, 0]`` is the index, for :func:`decide`.
     """
@@ -1180,10 +1206,11 @@ def agent_step(state, heading, heading_yaw, o, r, values, ints, floats, gamma, a
         floats[F_RETURN, 0] = 0.0
         return (index, ball_angle, ball_distance, goal_angle, 0.0, False, False, False,
                 True)
-    reward, terminated, done, success, due, error = close_period(
-        state, r, 0, index, ball_distance, goal_distance, goal_x, goal_y, ints, floats,
-        values, gamma)
+    reward, terminated, done, success, due = book_period(
+        state, reward_constants(r), 0, index, ball_distance, goal_distance, goal_x, goal_y,
+        ints, floats, gamma)
     if learning and due:
-        values[ints[I_HELD_STATE, 0], ints[I_HELD_ACTION, 0]] += alpha * error
+        values[ints[I_HELD_STATE, 0], ints[I_HELD_ACTION, 0]] += alpha * held_error(
+            values, ints, floats, 0, index, terminated)
     return (index, ball_angle, ball_distance, goal_angle, reward, terminated,
             done and not terminated, success, due)
