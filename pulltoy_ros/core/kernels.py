@@ -368,9 +368,9 @@ def bounce_ball(q, ball, scored):
 # wall. The worlds do not interact, so each one gets the operations it would get alone, in
 # the same order: its bits do not depend on N. The passes hand each other per-world values
 # in the rows of ``scratch`` (World.arrays).
-(S_TARGET_RIGHT, S_TARGET_LEFT, S_LINEAR, S_ANGULAR, S_TURN_COS, S_TURN_SIN, S_COS, S_SIN,
- S_TURNED, S_CONTACT) = range(10)
-SCRATCH_ROWS = 10
+(S_TARGET_RIGHT, S_TARGET_LEFT, S_TURN_COS, S_TURN_SIN, S_COS, S_SIN, S_TURNED,
+ S_CONTACT) = range(8)
+SCRATCH_ROWS = 8
 
 
 # The constants of a substep pass, read from the physics vector once: values, so the
@@ -385,6 +385,12 @@ def substep_constants(q):
     return Substep(q[P_H], q[P_ACCEL_STEP], q[P_TURN_LIMIT], q[P_INV_SEPARATION],
                    q[P_ROBOT_HALF], q[P_HALF_LENGTH], q[P_HALF_WIDTH], q[P_DECEL_STEP],
                    q[P_REACH_SQUARED], q[P_BALL_LIMIT_X], q[P_BALL_LIMIT_Y])
+
+
+@inlined
+def wheel_motion(right, left, inverse_separation):
+    """(linear, angular) speed of a differential drive (recomputed: cheaper than stored)."""
+    return (right + left) * 0.5, (right - left) * inverse_separation
 
 
 @inlined
@@ -421,9 +427,7 @@ def hold_commands(state, s, q):
         right, left = limit_turn(q[P_TURN_LIMIT], s[S_TARGET_RIGHT, w], s[S_TARGET_LEFT, w])
         state[V_RIGHT, w] = right
         state[V_LEFT, w] = left
-        angular = (right - left) * q[P_INV_SEPARATION]
-        s[S_LINEAR, w] = (right + left) * 0.5
-        s[S_ANGULAR, w] = angular
+        _, angular = wheel_motion(right, left, q[P_INV_SEPARATION])
         s[S_TURN_COS, w], s[S_TURN_SIN, w] = half_turn(angular * q[P_HALF_H])
         s[S_TURNED, w] = angular * q[P_PERIOD]
 
@@ -445,10 +449,7 @@ def ramp_wheels(state, s, c, w):
                              min(max(s[S_TARGET_LEFT, w], left - change), left + change))
     state[V_RIGHT, w] = right
     state[V_LEFT, w] = left
-    linear = (right + left) * 0.5
-    angular = (right - left) * c.inverse_separation
-    s[S_LINEAR, w] = linear
-    s[S_ANGULAR, w] = angular
+    linear, angular = wheel_motion(right, left, c.inverse_separation)
     s[S_TURNED, w] += angular * c.h
     return linear, angular
 
@@ -492,7 +493,8 @@ def move_worlds(state, s, q):
     half_h = q[P_HALF_H]
     if q[P_INSTANT] != 0.0:
         for w in range(state.shape[1]):
-            move_world(state, s, c, w, s[S_LINEAR, w], s[S_TURN_COS, w], s[S_TURN_SIN, w])
+            linear, _ = wheel_motion(state[V_RIGHT, w], state[V_LEFT, w], c.inverse_separation)
+            move_world(state, s, c, w, linear, s[S_TURN_COS, w], s[S_TURN_SIN, w])
     elif q[P_SERIES] != 0.0:
         # Every half-turn is within the series (World.physics): no libm branch, SIMD.
         for w in range(state.shape[1]):
@@ -514,8 +516,9 @@ def resolve_contacts(state, scored, s, q):
             continue
         cos_yaw = s[S_COS, w]
         sin_yaw = s[S_SIN, w]
-        linear = s[S_LINEAR, w]
-        angular = s[S_ANGULAR, w]
+        # The wheels as move_worlds left them (contacts change them only below).
+        linear, angular = wheel_motion(state[V_RIGHT, w], state[V_LEFT, w],
+                                       q[P_INV_SEPARATION])
         robot = (state[ROBOT_X, w], state[ROBOT_Y, w], state[V_RIGHT, w], state[V_LEFT, w])
         ball = (state[BALL_X, w], state[BALL_Y, w], state[BALL_VX, w], state[BALL_VY, w])
         _, robot, ball = push_ball(q, robot, ball, linear, angular, cos_yaw, sin_yaw, False)
