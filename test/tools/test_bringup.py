@@ -97,7 +97,10 @@ def test_sigterm_stops_every_child_of_the_bring_up_and_finishes_its_bag(tmp_path
         nodes = children_of(bringup.pid)
         assert len(nodes) == 4, nodes  # sim, pulltoy, learner, recorder
         bringup.send_signal(signal.SIGTERM)
-        assert bringup.wait(timeout=20) == 130
+        # What it printed since (read to the end, so a full pipe never blocks it) names a
+        # child that exited on its own, with that child's log (one clean-clone run: exit 1).
+        output, _ = bringup.communicate(timeout=20)
+        assert bringup.returncode == 130, output[-4000:]
         deadline = time.monotonic() + 5
         while any(alive(pid) for pid in nodes) and time.monotonic() < deadline:
             time.sleep(0.05)
