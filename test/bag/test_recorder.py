@@ -110,8 +110,8 @@ def test_lockstep_graph_run_is_recorded_without_loss(ros_graph, tmp_path):
     params = write_params_file(GraphOptions(task='ball', episodes=6, mode='pulltoy', seed=3,
                                             overrides={'sim_node': {'lockstep_subscribers': 2}}),
                                tmp_path / 'params.yaml')
-    for node in ('pulltoy_node', 'learner_node'):
-        ros_graph.start(node, params_file=params)
+    ros_graph.start('pulltoy_node', params_file=params)
+    learner = ros_graph.start('learner_node', params_file=params)
     # Probes of what the learner and pulltoy_node publish, matched before the first step.
     probes = {topic: ros_graph.collect(topic, message_class(GRAPH_TOPICS[topic]), qos=DEEP,
                                        raw=True)
@@ -129,7 +129,11 @@ def test_lockstep_graph_run_is_recorded_without_loss(ros_graph, tmp_path):
     assert counts['/learner/episode'] == 6
     for topic, probe in probes.items():
         assert counts['/' + topic] == len(probe), topic
-    assert counts['/cmd_vel'] == steps
+    # One command a step, and one more for each angle the learner sent again after 2 s
+    # without a new state (one clean-clone run recorded 226 commands in 225 steps).
+    resent = learner.log(100_000).count('sending the last angle')
+    assert counts['/cmd_vel'] == steps + resent, '\n'.join(
+        f'--- {process.name}:\n{process.log()}' for process in ros_graph.processes)
     # One state per step and one per episode start. The sim sends a state again when a new
     # odometry subscriber appears or nobody answered it (docs/graph.md), so the states are
     # counted by stamp; every copy sent is recorded on all three topics.
