@@ -132,15 +132,15 @@ def test_lockstep_graph_run_is_recorded_without_loss(ros_graph, tmp_path):
     # One command a step, and one more for each angle the learner sent again after 2 s
     # without a new state (one clean-clone run recorded 226 commands in 225 steps).
     resent = learner.log(100_000).count('sending the last angle')
-    assert counts['/cmd_vel'] == steps + resent, '\n'.join(
-        f'--- {process.name}:\n{process.log()}' for process in ros_graph.processes)
+    logs = '\n'.join(f'--- {process.name}:\n{process.log()}' for process in ros_graph.processes)
+    assert counts['/cmd_vel'] == steps + resent, logs
     # One state per step and one per episode start. The sim sends a state again when a new
     # odometry subscriber appears or nobody answered it (docs/graph.md), so the states are
     # counted by stamp; every copy sent is recorded on all three topics.
     assert counts['/robot/odom'] == counts['/ball/odom'] == counts['/clock']
     with BagReader(bag) as reader:
         stamps = {cdr.odometry_stamp(data) for _, _, _, data in reader.messages(['/robot/odom'])}
-    assert len(stamps) == steps + 6
+    assert len(stamps) == steps + 6, logs
     # Every recorded type (MarkerArray included) decodes with both independent readers.
     assert decoded_counts(bag) == counts
 
