@@ -179,7 +179,7 @@ class TrainingWorlds:
         self.starts = Starts(problem, self.world, rngs.world, n)
         self.ints = world_rows((kernels.INT_ROWS, n), np.int64)
         self.floats = world_rows((kernels.FLOAT_ROWS, n))
-        self.observed = world_rows((kernels.OBSERVED_ROWS, n))  # the observation pass's
+        self.observed = world_rows((kernels.OBSERVED_ROWS, n))  # observe_pass's output
         self.ints[kernels.I_INDEX] = problem.observe(self.world.state).index
         self.ints[kernels.I_HELD_STATE] = -1
         self.sums = np.zeros(table.size)

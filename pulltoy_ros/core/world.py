@@ -291,8 +291,9 @@ def physics_parameters(c: WorldConfig) -> np.ndarray:
     p[kernels.P_WALL_TANGENTIAL] = c.wall_tangential_restitution
     p[kernels.P_BOUNCE_MIN] = c.bounce_min_speed
     # Wheel speeds stay within +-max_wheel_speed, and their difference within the turn limit.
-    half_turn = min(2.0 * c.max_wheel_speed, p[kernels.P_TURN_LIMIT]) / c.wheel_separation * h / 2
-    p[kernels.P_SERIES] = float(half_turn <= kernels.SERIES_LIMIT)
+    largest_half_turn = (min(2.0 * c.max_wheel_speed, p[kernels.P_TURN_LIMIT])
+                         / c.wheel_separation * h / 2)
+    p[kernels.P_SERIES] = float(largest_half_turn <= kernels.SERIES_LIMIT)
     return p
 
 
