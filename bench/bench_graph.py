@@ -4,12 +4,13 @@ Lockstep speed of the node graph, next to a bare 3-hop DDS ring, in one run.
 ``python -m bench.bench_graph [--episodes 150] [--repeats 3] [--starts 10]`` prints
 (medians of ``--repeats`` interleaved runs):
 
-- ring: three processes passing one Twist around (``ring/0 -> ring/1 -> ring/2 -> ring/0``),
-  the DDS floor of a 3-hop lockstep loop;
-- skeleton: three processes passing the graph's own messages in its pattern, with no work
-  (sim: cmd_vel Twist in, robot/odom and ball/odom Odometry out, as CDR bytes; learner:
-  both odometries in, raw, a Float64 pulltoy/angle out; pulltoy: angle in, Twist out), the
-  floor of this graph (target: graph >= 0.8x skeleton);
+- ring: three processes passing one serialized Twist around (``ring/0 -> ring/1 -> ring/2
+  -> ring/0``), the DDS floor of a 3-hop lockstep loop;
+- skeleton: three processes passing the graph's own messages in its pattern and in its
+  forms (serialized bytes in and out, as the nodes take and send them), with no work (sim:
+  cmd_vel Twist in, robot/odom and ball/odom Odometry out; learner: both odometries in, a
+  Float64 pulltoy/angle out; pulltoy: angle in, Twist out), the floor of this graph
+  (target: graph >= 0.8x skeleton);
 - graph: sim_node + pulltoy_node + learner_node as 3 processes, lockstep ``ball`` training,
   steps/s including the resets (reset service) between episodes;
 - composed skeleton: the skeleton's three nodes in one process on one executor, the floor
@@ -40,6 +41,7 @@ def ring_member(index: int, rounds: int) -> None:
     import rclpy
     from rclpy.experimental import EventsExecutor
 
+    from pulltoy_ros.msgs import cdr
     from pulltoy_ros.nodes.base import STREAM_QOS
 
     rclpy.init()
@@ -50,20 +52,21 @@ def ring_member(index: int, rounds: int) -> None:
     laps = [0]
     times: list[float] = []
 
-    def forward(msg: Twist) -> None:
+    def forward(data: bytes) -> None:
         if index == 0:
             laps[0] += 1
             if laps[0] in (RING_WARMUP, RING_WARMUP + rounds):
                 times.append(time.perf_counter())
-        out.publish(msg)
+        out.publish(data)
 
-    node.create_subscription(Twist, f'ring/hop{index}', forward, STREAM_QOS)
+    node.create_subscription(Twist, f'ring/hop{index}', forward, STREAM_QOS, raw=True)
 
     def lead() -> None:
         close_and_time(
             executor, lambda: (out.get_subscription_count() > 0
                                and node.count_publishers('ring/hop0') > 0),
-            lambda: out.publish(Twist()), lambda: laps[0] > 0, times, 'RING_RATE', rounds)
+            lambda: out.publish(cdr.encode_twist(0.0, 0.0)), lambda: laps[0] > 0, times,
+            'RING_RATE', rounds)
     spin_member([node], executor, lead if index == 0 else None)
 
 
@@ -82,8 +85,9 @@ def skeleton_member(role: str, rounds: int) -> None:
     from std_msgs.msg import Float64
 
     from pulltoy_ros.core.world import STATE_SIZE, WorldConfig
-    from pulltoy_ros.nodes.base import STREAM_QOS
+    from pulltoy_ros.msgs import cdr
     from pulltoy_ros.msgs.convert import state_to_cdr
+    from pulltoy_ros.nodes.base import STREAM_QOS
 
     rclpy.init()
     executor = EventsExecutor()
@@ -100,23 +104,24 @@ def skeleton_member(role: str, rounds: int) -> None:
             ball_pub = node.create_publisher(Odometry, 'ball/odom', STREAM_QOS)
             sim = node
 
-            def publish_state(_msg=None) -> None:
+            def publish_state(_data=None) -> None:
                 steps[0] += 1
                 if steps[0] in (RING_WARMUP, RING_WARMUP + rounds):
                     times.append(time.perf_counter())
                 robot_pub.publish(robot)
                 ball_pub.publish(ball)
 
-            node.create_subscription(Twist, 'cmd_vel', publish_state, STREAM_QOS)
+            node.create_subscription(Twist, 'cmd_vel', publish_state, STREAM_QOS, raw=True)
         elif name == 'learner':
             angle_pub = node.create_publisher(Float64, 'pulltoy/angle', STREAM_QOS)
+            angle = cdr.encode_float64(0.1)
             pair: list[bytes | None] = [None, None]
 
             def on_odometry(index: int, data: bytes) -> None:
                 pair[index] = data
                 if pair[0] is not None and pair[1] is not None:
                     pair[0] = pair[1] = None
-                    angle_pub.publish(Float64(data=0.1))
+                    angle_pub.publish(angle)
 
             node.create_subscription(Odometry, 'robot/odom', lambda d: on_odometry(0, d),
                                      STREAM_QOS, raw=True)
@@ -124,8 +129,9 @@ def skeleton_member(role: str, rounds: int) -> None:
                                      STREAM_QOS, raw=True)
         else:
             cmd_pub = node.create_publisher(Twist, 'cmd_vel', STREAM_QOS)
-            node.create_subscription(Float64, 'pulltoy/angle',
-                                     lambda _msg: cmd_pub.publish(Twist()), STREAM_QOS)
+            stop = cdr.encode_twist(0.0, 0.0)
+            node.create_subscription(Float64, 'pulltoy/angle', lambda _data: cmd_pub.publish(stop),
+                                     STREAM_QOS, raw=True)
 
     def lead() -> None:
         close_and_time(
@@ -214,25 +220,23 @@ def bench_graph(episodes: int, composed: bool, seed: int = 0):
 
 def profile_chain(repeats: int = 2000) -> list[tuple[str, float]]:
     """Microseconds per call of each piece a lockstep step runs through, in-process."""
-    from geometry_msgs.msg import Twist
     import numpy as np
-    from rclpy.serialization import serialize_message
 
     from pulltoy_ros.core.agent import Agent
     from pulltoy_ros.core.args import LearnerArgs
-    from pulltoy_ros.core.control import twist_to_wheels
+    from pulltoy_ros.core.control import angle_to_twist, twist_to_wheels
     from pulltoy_ros.core.world import World, WorldConfig
-    from pulltoy_ros.msgs.convert import (
-        cdr_to_state, odometry_to_state, state_to_cdr, state_to_odometry)
-    from pulltoy_ros.nodes.pulltoy_node import angle_to_twist
+    from pulltoy_ros.msgs import cdr
+    from pulltoy_ros.msgs.convert import cdr_to_state, state_to_cdr
 
     config = WorldConfig()
     world = World(config)
     world.reset(np.random.default_rng(0))
     agent = Agent(LearnerArgs(task='ball'), config)
-    robot, ball = state_to_odometry(world.state[:, 0], config, 0)
-    state = odometry_to_state(robot, ball, config)
     raw = state_to_cdr(world.state[:, 0], config, 0)
+    state = cdr_to_state(*raw, config)
+    angle = cdr.encode_float64(0.3)
+    twist = cdr.encode_twist(0.3, 1.0)
 
     def timed(function) -> float:
         start = time.perf_counter()
@@ -241,20 +245,18 @@ def profile_chain(repeats: int = 2000) -> list[tuple[str, float]]:
         return (time.perf_counter() - start) / repeats * 1e6
 
     return [
-        ('sim: World(N=1).step', timed(lambda: world.step(0.5, 0.4))),
-        ('sim: state_to_odometry (2 msgs)', timed(lambda: state_to_odometry(
-            world.state[:, 0], config, 0))),
-        ('sim: serialize 2 Odometry', timed(lambda: (serialize_message(robot),
-                                                     serialize_message(ball)))),
-        ('sim: state_to_cdr (2 msgs, used)', timed(lambda: state_to_cdr(
-            world.state[:, 0], config, 0))),
+        ('sim: decode_twist', timed(lambda: cdr.decode_twist(twist))),
         ('sim: twist_to_wheels', timed(lambda: twist_to_wheels(0.3, 1.0, 0.075))),
-        ('learner: odometry_to_state', timed(lambda: odometry_to_state(robot, ball, config))),
-        ('learner: cdr_to_state (used)', timed(lambda: cdr_to_state(*raw, config))),
+        ('sim: World(N=1).step', timed(lambda: world.step(0.5, 0.4))),
+        ('sim: state_to_cdr (2 msgs)', timed(lambda: state_to_cdr(
+            world.state[:, 0], config, 0))),
+        ('learner: cdr_to_state', timed(lambda: cdr_to_state(*raw, config))),
         ('learner: Agent.step', timed(lambda: agent.step(state))),
+        ('learner: encode_float64', timed(lambda: cdr.encode_float64(0.3))),
+        ('pulltoy: decode_float64', timed(lambda: cdr.decode_float64(angle))),
         ('pulltoy: angle_to_twist', timed(lambda: angle_to_twist(
             0.3, 'pulltoy', 1.0, 1.0, 0.075, 1.2))),
-        ('pulltoy: serialize Twist', timed(lambda: serialize_message(Twist()))),
+        ('pulltoy: encode_twist', timed(lambda: cdr.encode_twist(0.3, 1.0))),
     ]
 
 

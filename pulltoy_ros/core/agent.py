@@ -108,6 +108,8 @@ class Agent:
         self._floats = np.zeros((kernels.FLOAT_ROWS, 1))
         self._heading = np.empty((2, 1))
         self._heading_yaw = np.full(1, np.nan)
+        self._uniform = np.zeros(1)
+        self._random_action = np.zeros(1, dtype=np.int64)
         self._in_episode = False
 
     @classmethod
@@ -143,18 +145,19 @@ class Agent:
 
     def step(self, state) -> StepResult:
         """One control period: learn from the ended decision, choose or hold the action."""
-        state = require_finite('state', state)
+        state = np.asarray(state, dtype=np.float64)
         if state.size != STATE_SIZE:
             raise ConfigError(f'state must have {STATE_SIZE} entries, got shape {state.shape}')
-        state = np.ascontiguousarray(state.reshape(STATE_SIZE, 1), dtype=np.float64)
-        starting = not self._in_episode
-        self._in_episode = True
+        column = np.ascontiguousarray(state.reshape(STATE_SIZE, 1))
         (index, ball_angle, ball_distance, goal_angle, reward, terminated, truncated, success,
          due) = kernels.agent_step(
-            state, self._heading, self._heading_yaw, self.problem.space.parameters,
+            column, self._heading, self._heading_yaw, self.problem.space.parameters,
             self.problem.rewards.parameters, self.table.T, self._ints, self._floats,
-            self.args.gamma, self.args.step_size(self.episodes), starting,
+            self.args.gamma, self.args.step_size(self.episodes), not self._in_episode,
             self.mode is Mode.TRAIN)
+        if index < 0:  # the kernel checks finiteness; this names the bad entries
+            require_finite('state', state)
+        self._in_episode = True
         if terminated or truncated:
             self.last_episode = EpisodeResult(
                 self.episodes, float(self._floats[kernels.F_RETURN, 0]),
@@ -166,12 +169,13 @@ class Agent:
             action = int(self.problem.actions.pulltoy_actions(ball_angle))
             return StepResult(float(ball_angle), reward, False, False, action, index)
         if due:
-            # The draws of qlearning.select_actions for one world, in its order.
-            uniforms = self.rng.random(1)
-            random_actions = self.rng.integers(0, self.table.shape[0], 1)
+            # The draws of qlearning.select_actions for one world, in its order (a scalar
+            # draw gives the same number as one of size 1, at a third of the cost).
+            self._uniform[0] = self.rng.random()
+            self._random_action[0] = self.rng.integers(0, self.table.shape[0])
             self._ints[kernels.I_DUE, 0] = 0
-            kernels.decide(self.table.T, self._ints, self._floats, 1, uniforms, random_actions,
-                           self.epsilon)
+            kernels.decide(self.table.T, self._ints, self._floats, 1, self._uniform,
+                           self._random_action, self.epsilon)
         action = int(self._ints[kernels.I_HELD_ACTION, 0])
         obs = Observation(index, ball_angle, ball_distance, goal_angle, np.nan)
         return StepResult(float(self.problem.actions.angles(action, obs)), reward, False, False,

@@ -51,6 +51,8 @@ def call_every_kernel() -> None:
                      np.zeros((3, n)))
     values = np.zeros(n)
     k.pulltoy_batch(values, values, values.copy(), values.copy())
+    k.pulltoy_angle(0.1, 1.0)
+    k.angle_command(0.1, False, 1.0, 1.0, 0.075, 1.2)
     k.unit_vectors(values, np.zeros((2, n)))
     k.action_wheels_worlds(state, heading, heading_yaw, o, np.zeros((2, k.ACTION_COLUMNS)),
                            index, 1.0, np.zeros((2, n)))
@@ -70,6 +72,9 @@ def call_every_kernel() -> None:
                  table, sums, counts, np.zeros((k.STATE_SIZE, 2 * n)), 0, o, r,
                  np.zeros((2, k.ACTION_COLUMNS)), np.zeros(3))
     k.decide(table, ints, floats, 0, values, states, 0.0)
+    # The learner node's every step (core.agent): world 0 of the arrays above, as columns.
+    k.agent_step(state[:, :1].copy(), heading[:, :1].copy(), heading_yaw[:1].copy(), o, r,
+                 table.T, ints[:, :1].copy(), floats[:, :1].copy(), 0.9, 0.1, False, True)
 
 
 class CompileNotice(numba_event.Listener):

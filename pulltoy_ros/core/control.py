@@ -6,7 +6,9 @@ positive angle means the target is on the robot's left, and ``v_right > v_left``
 the robot left. Every function takes numpy arrays (or scalars) and broadcasts.
 
 Non-finite input raises :class:`~pulltoy_ros.core.errors.ConfigError` (a ``ValueError``)
-naming the argument, so a NaN never reaches the world state.
+naming the argument, so a NaN never reaches the world state. :func:`angle_to_twist` is
+what pulltoy_node applies to each angle: the law, the limit and the twist in one compiled
+call on floats (the array functions cost a few numpy calls each, several times the law).
 """
 
 from __future__ import annotations
@@ -19,12 +21,23 @@ from pulltoy_ros.core import kernels
 from pulltoy_ros.core.errors import ConfigError
 from pulltoy_ros.core.geometry import wrap_angle
 
+MAX_ANGLE = 2.0 * math.pi  # rad; an angle from the front edge is within (-pi, pi]
 
-def require_finite(name: str, value) -> np.ndarray:
-    """Return ``value`` as a float array, or raise naming ``name`` if any entry is NaN/inf."""
+
+def require_finite(name: str, value) -> float | np.ndarray:
+    """
+    Return ``value`` as a float (one number) or a float array; raise naming ``name`` on NaN/inf.
+
+    One number stays a Python float: the nodes check a few every step, and math on floats
+    is about 10x cheaper than numpy on 0-d arrays (the same IEEE operations).
+    """
+    if isinstance(value, (float, int)):
+        number = float(value)
+        if not math.isfinite(number):
+            raise ConfigError(f'{name} must be finite, got {number}')
+        return number
     array = np.asarray(value, dtype=float)
-    # The nodes check single values several times a step: math is 10x cheaper on those.
-    if not (math.isfinite(array) if array.ndim == 0 else np.isfinite(array).all()):
+    if not np.isfinite(array).all():
         bad = array if array.ndim == 0 else array[~np.isfinite(array)][:3]
         raise ConfigError(f'{name} must be finite, got {bad}')
     return array
@@ -46,7 +59,7 @@ def pulltoy(phi_f, v_c, gain):
     """
     phi = wrap_angle(require_finite('phi_f', phi_f))
     speed = require_finite('gain', gain) * require_finite('v_c', v_c)
-    if phi.ndim == 0 and speed.ndim == 0:
+    if phi.ndim == 0 and np.ndim(speed) == 0:
         # One angle (pulltoy_node's case): the kernel on floats, without numpy's broadcasting.
         right, left = kernels.pulltoy_angle(float(phi), float(speed))
         return np.array(right), np.array(left)
@@ -86,14 +99,33 @@ def limit_wheels(v_right, v_left, max_speed):
 
 
 def wheels_to_twist(v_right, v_left, wheel_separation):
-    """Body twist of a differential drive: ``v = (V_r + V_l)/2``, ``w = (V_r - V_l)/L``."""
-    v_right = np.asarray(v_right, dtype=float)
-    v_left = np.asarray(v_left, dtype=float)
+    """
+    Body twist of a differential drive: ``v = (V_r + V_l)/2``, ``w = (V_r - V_l)/L``.
+
+    Floats give floats (the sim's case, every step), arrays arrays.
+    """
     return (v_right + v_left) / 2.0, (v_right - v_left) / wheel_separation
 
 
 def twist_to_wheels(linear, angular, wheel_separation):
-    """Inverse of :func:`wheels_to_twist`: ``V_r,l = v +- w L / 2``."""
+    """Inverse of :func:`wheels_to_twist`: ``V_r,l = v +- w L / 2`` (floats give floats)."""
     linear = require_finite('linear velocity', linear)
     half_turn = require_finite('angular velocity', angular) * wheel_separation / 2.0
     return linear + half_turn, linear - half_turn
+
+
+def angle_to_twist(angle: float, method: str, speed: float, gain: float,
+                   wheel_separation: float, max_wheel_speed: float) -> tuple[float, float]:
+    """
+    ``(linear.x, angular.z)`` of the law ``method`` (pulltoy or thruster) at ``angle``.
+
+    :func:`pulltoy` (or :func:`thruster`), :func:`limit_wheels` and
+    :func:`wheels_to_twist` on one angle. ConfigError for a NaN/inf angle or one beyond
+    +-2 pi (huge values are no angle: wrapping them would give noise).
+    """
+    if abs(angle) > MAX_ANGLE:  # inf too; NaN fails every comparison
+        raise ConfigError(f'{angle!r} rad is beyond +-2 pi')
+    if math.isnan(angle):
+        raise ConfigError(f'the angle must be finite, got {angle!r}')
+    return kernels.angle_command(float(angle), method == 'thruster', float(speed), float(gain),
+                                 float(wheel_separation), float(max_wheel_speed))

@@ -35,9 +35,10 @@ def bearing(x, y, yaw, target_x, target_y):
 def yaw_to_quaternion(yaw) -> tuple[float, float, float, float]:
     """Quaternion (x, y, z, w) of a rotation by ``yaw`` about z."""
     half = 0.5 * float(yaw)
-    return 0.0, 0.0, float(np.sin(half)), float(np.cos(half))
+    return 0.0, 0.0, math.sin(half), math.cos(half)
 
 
 def quaternion_to_yaw(x: float, y: float, z: float, w: float) -> float:
     """Yaw (rotation about z, radians in (-pi, pi]) of a quaternion; roll and pitch ignored."""
-    return float(wrap_angle(np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))))
+    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return _wrap(yaw, math.floor, min) if math.isfinite(yaw) else yaw

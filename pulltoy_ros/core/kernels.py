@@ -611,6 +611,26 @@ def pulltoy_batch(phi, speed, right, left):
 
 
 @kernel
+def angle_command(angle, thruster, speed, gain, separation, max_wheel_speed):
+    """
+    pulltoy_node's (linear.x, angular.z) for one commanded angle, in one call.
+
+    The Pulltoy law at ``angle`` (wrapped) or, with ``thruster``, eq. (1.1) at omega =
+    ``angle``; both wheels scaled to ``max_wheel_speed`` (ratio kept); the body twist.
+    The same operations, in the same order, as control.pulltoy / thruster, limit_wheels and
+    wheels_to_twist on arrays.
+    """
+    if thruster:
+        turn = gain * angle * separation
+        right, left = speed + turn, speed - turn
+    else:
+        right, left = pulltoy_angle(wrap(angle), gain * speed)
+    scale = max(1.0, max(abs(right), abs(left)) / max_wheel_speed)
+    right, left = right / scale, left / scale
+    return (right + left) / 2.0, (right - left) / separation
+
+
+@kernel
 def unit_vectors(angles, out):
     """(cos, sin) rows of ``angles``, by the kernels' libm."""
     for i in range(angles.size):
@@ -1195,8 +1215,12 @@ def agent_step(state, heading, heading_yaw, o, r, values, ints, floats, gamma, a
     (new state index, or episode end) is learned from (:func:`book_period` and
     :func:`held_error`, as in :func:`train_step`). Returns
     (index, ball angle, d_b, goal angle, reward, terminated, truncated, success, due);
-    ``ints[I_INDEX, 0]`` is the index, for :func:`decide`.
+    ``ints[I_INDEX, 0]`` is the index, for :func:`decide`. A state with a NaN or inf
+    entry changes nothing and returns index -1.
     """
+    for i in range(state.shape[0]):
+        if not math.isfinite(state[i, 0]):
+            return -1, 0.0, 0.0, 0.0, 0.0, False, False, False, False
     fresh_heading(state, heading, heading_yaw, 0)
     index, ball_distance, goal_distance, ball_x, ball_y, goal_x, goal_y = observe_world(
         state, o, 0, heading[0, 0], heading[1, 0])

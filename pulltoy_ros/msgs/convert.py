@@ -11,6 +11,8 @@ ends of the ``reset`` handshake (the sim answers, the learner reads the stamp).
 
 from __future__ import annotations
 
+import math
+
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
@@ -52,11 +54,12 @@ def odometry_fields(state: np.ndarray, config: WorldConfig
     The robot's twist is in its body frame (``vx`` forward, ``wz`` CCW); the ball's frame
     has the field's orientation, so its twist is the field velocity.
     """
-    linear, angular = wheels_to_twist(state[V_RIGHT], state[V_LEFT], config.wheel_separation)
-    robot = (float(state[ROBOT_X]), float(state[ROBOT_Y]),
-             *yaw_to_quaternion(state[ROBOT_YAW]), float(linear), 0.0, float(angular))
-    ball = (float(state[BALL_X]), float(state[BALL_Y]), *BALL_ORIENTATION,
-            float(state[BALL_VX]), float(state[BALL_VY]), 0.0)
+    values = np.asarray(state, dtype=float).tolist()  # floats: the sim converts one a step
+    linear, angular = wheels_to_twist(values[V_RIGHT], values[V_LEFT], config.wheel_separation)
+    robot = (values[ROBOT_X], values[ROBOT_Y], *yaw_to_quaternion(values[ROBOT_YAW]), linear,
+             0.0, angular)
+    ball = (values[BALL_X], values[BALL_Y], *BALL_ORIENTATION, values[BALL_VX],
+            values[BALL_VY], 0.0)
     return robot, ball
 
 
@@ -99,18 +102,18 @@ def state_from_fields(robot: OdometryFields, ball: OdometryFields,
                       config: WorldConfig) -> np.ndarray:
     """Return the (9,) state vector of two Odometry field tuples; MessageError on NaN/inf."""
     x, y, qx, qy, qz, qw, linear, _, angular = robot
-    state = np.empty(STATE_SIZE)
-    state[ROBOT_X] = x
-    state[ROBOT_Y] = y
-    state[ROBOT_YAW] = quaternion_to_yaw(qx, qy, qz, qw)
-    state[V_RIGHT], state[V_LEFT] = twist_to_wheels(linear, angular, config.wheel_separation)
-    state[BALL_X] = ball[0]
-    state[BALL_Y] = ball[1]
-    state[BALL_VX] = ball[6]
-    state[BALL_VY] = ball[7]
-    if not np.isfinite(state).all():
-        raise MessageError(f'odometry holds non-finite values: {state.tolist()}')
-    return state
+    values = [0.0] * STATE_SIZE  # floats, one array at the end: the learner's every step
+    values[ROBOT_X] = x
+    values[ROBOT_Y] = y
+    values[ROBOT_YAW] = quaternion_to_yaw(qx, qy, qz, qw)
+    values[V_RIGHT], values[V_LEFT] = twist_to_wheels(linear, angular, config.wheel_separation)
+    values[BALL_X] = ball[0]
+    values[BALL_Y] = ball[1]
+    values[BALL_VX] = ball[6]
+    values[BALL_VY] = ball[7]
+    if not all(map(math.isfinite, values)):
+        raise MessageError(f'odometry holds non-finite values: {values}')
+    return np.array(values)
 
 
 def _fields_of(msg: Odometry) -> OdometryFields:

@@ -32,6 +32,7 @@ from pulltoy_ros.nodes.params_files import params_files, unknown_overrides, warn
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 import rclpy
 from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
                               NotInitializedException)
 from rclpy.executors import ExternalShutdownException
@@ -145,7 +146,27 @@ def steady_clock() -> Clock:
     return Clock(clock_type=ClockType.STEADY_TIME)
 
 
-class HeldPublisher:
+class ListenedPublisher:
+    """
+    A publisher that knows how many subscriptions it has matched, from its matched events.
+
+    ``listeners`` is kept by the events, not asked of rmw for each message: the lockstep
+    nodes check it every step, and the query cost more than the rest of a step's checks.
+    """
+
+    def __init__(self, node: Node, msg_type, topic: str, qos: QoSProfile = STREAM_QOS):
+        self.publisher = node.create_publisher(
+            msg_type, topic, qos, event_callbacks=PublisherEventCallbacks(matched=self._matched))
+        self.listeners = self.publisher.get_subscription_count()
+
+    def publish(self, msg) -> None:
+        self.publisher.publish(msg)
+
+    def _matched(self, status) -> None:
+        self.listeners = status.current_count
+
+
+class HeldPublisher(ListenedPublisher):
     """
     A publisher that holds its latest message until a subscription has matched it.
 
@@ -153,20 +174,19 @@ class HeldPublisher:
     matched its reader (volatile QoS), it would be lost and the loop would stall.
     """
 
-    def __init__(self, node: Node, msg_type, topic: str, qos: QoSProfile = STREAM_QOS,
-                 poll: float = 0.02):
-        self.publisher = node.create_publisher(msg_type, topic, qos)
+    def __init__(self, node: Node, msg_type, topic: str, qos: QoSProfile = STREAM_QOS):
         self.held = None
-        self._timer = node.create_timer(poll, self._flush, clock=steady_clock())
+        super().__init__(node, msg_type, topic, qos)
 
     def publish(self, msg) -> None:
-        if self.publisher.get_subscription_count():
+        if self.listeners:
             self.publisher.publish(msg)
         else:
             self.held = msg
 
-    def _flush(self) -> None:
-        if self.held is not None and self.publisher.get_subscription_count():
+    def _matched(self, status) -> None:
+        super()._matched(status)
+        if self.held is not None and self.listeners:
             msg, self.held = self.held, None
             self.publisher.publish(msg)
 

@@ -6,9 +6,11 @@ Subscribes ``robot/odom``, ``ball/odom`` (paired by stamp), ``goal/pose`` and
 where its own world parameters put it). Publishes ``pulltoy/angle`` (Float64, phi_f),
 ``learner/reward`` (Float64, every step) and ``learner/episode``
 (diagnostic_msgs/DiagnosticStatus, keys episode, return, steps, success, epsilon, mode,
-task). At an episode's end it publishes no angle and calls ``reset`` (call_async in a
-reentrant group); it acts again on the first state stamped at or after the ``stamp_ns``
-that the sim's reset answer names, so the lockstep handshake survives the reset.
+task). The odometry and the angle, every step's messages, come in and go out as serialized
+bytes (:mod:`pulltoy_ros.msgs.cdr`). At an episode's end it publishes no angle and calls
+``reset`` (call_async in a reentrant group); it acts again on the first state stamped at
+or after the ``stamp_ns`` that the sim's reset answer names, so the lockstep handshake
+survives the reset.
 
 ``mode``: ``train`` (learn online), ``eval`` (greedy, from ``table``), ``pulltoy`` (the
 baseline: head straight for the ball, no table). With ``table`` set, training resumes from
@@ -31,6 +33,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import math
 from pathlib import Path
 import time
 
@@ -47,7 +50,7 @@ from pulltoy_ros.msgs import cdr
 from pulltoy_ros.msgs.convert import cdr_to_state, FIELD_FRAME, reset_stamp
 from pulltoy_ros.msgs.errors import MessageError
 from pulltoy_ros.nodes.base import (
-    any_value, EPISODE_QOS, HeldPublisher, LATCHED_QOS, main_of, non_negative,
+    any_value, EPISODE_QOS, HeldPublisher, LATCHED_QOS, ListenedPublisher, main_of, non_negative,
     non_negative_finite, one_of, Param, ParameterNode, steady_clock, STREAM_QOS, WARN_PERIOD,
     world_config, world_config_reason, world_parameters)
 from rclpy.callback_groups import ReentrantCallbackGroup
@@ -86,22 +89,21 @@ def learner_parameters() -> dict[str, Param]:
     return table
 
 
-def state_bounds(config: WorldConfig) -> np.ndarray:
+def state_bounds(config: WorldConfig) -> tuple[float, ...]:
     """Largest magnitude of each state entry a sim of ``config`` can publish, with margin."""
     speed = SPEED_FACTOR * config.max_wheel_speed
-    return np.array([config.field_length, config.field_width, np.inf, speed, speed,
-                     config.field_length, config.field_width, speed, speed])
+    return (config.field_length, config.field_width, math.inf, speed, speed,
+            config.field_length, config.field_width, speed, speed)
 
 
-def implausible(state: np.ndarray, bounds: np.ndarray) -> str | None:
+def implausible(state: np.ndarray, bounds: tuple[float, ...]) -> str | None:
     """Why a finite state cannot come from the sim (far off the field, too fast), or None."""
-    beyond = np.flatnonzero(np.abs(state) > bounds)
-    if beyond.size == 0:
-        return None
-    index = int(beyond[0])
-    return (f'odometry has {STATE_NAMES[index]} = {float(state[index])!r}, beyond '
-            f'+-{float(bounds[index])!r} '
-            '(twice the field, or ten times max_wheel_speed)')
+    # On floats: nine comparisons every step, a third of the numpy calls' cost.
+    for name, value, bound in zip(STATE_NAMES, state.tolist(), bounds):
+        if abs(value) > bound:
+            return (f'odometry has {name} = {value!r}, beyond +-{bound!r} '
+                    '(twice the field, or ten times max_wheel_speed)')
+    return None
 
 
 def frame_reason(data: bytes, topic: str) -> str | None:
@@ -119,6 +121,8 @@ class LearnerLoop:
     # more than the agent's step); msgs.cdr reads the few fields used.
     robot: bytes | None = None
     ball: bytes | None = None
+    robot_stamp: int | None = None  # ns, of ``robot``; None if unreadable
+    ball_stamp: int | None = None
     goal_known: bool = False
     last_stamp: int = -1         # ns, of the last state acted on
     min_stamp: int = 0           # ns: a state stamped before it is older than the last reset
@@ -152,7 +156,7 @@ class LearnerNode(ParameterNode):
         self.agent = self._make_agent()
         self.loop = LearnerLoop()
         self.angle_pub = HeldPublisher(self, Float64, 'pulltoy/angle')
-        self.reward_pub = self.create_publisher(Float64, 'learner/reward', STREAM_QOS)
+        self.reward_pub = ListenedPublisher(self, Float64, 'learner/reward')
         self.episode_pub = self.create_publisher(DiagnosticStatus, 'learner/episode', EPISODE_QOS)
         self.robot_sub = self.create_subscription(Odometry, 'robot/odom', self.on_robot,
                                                   STREAM_QOS, raw=True)
@@ -206,27 +210,30 @@ class LearnerNode(ParameterNode):
         return True
 
     def on_robot(self, data: bytes) -> None:
-        self.loop.robot = data
+        self.loop.robot, self.loop.robot_stamp = data, self._stamp(data)
         self.try_step()
 
     def on_ball(self, data: bytes) -> None:
-        self.loop.ball = data
+        self.loop.ball, self.loop.ball_stamp = data, self._stamp(data)
         self.try_step()
+
+    def _stamp(self, data: bytes) -> int | None:
+        try:
+            return cdr.odometry_stamp(data)
+        except MessageError as error:
+            self.get_logger().warning(f'odometry ignored: {error}',
+                                      throttle_duration_sec=WARN_PERIOD)
+            return None
 
     # -- stepping ---------------------------------------------------------------------
 
     def try_step(self) -> None:
         """Act on the odometry pair if it is complete, new, and of the running episode."""
         loop = self.loop
-        if loop.robot is None or loop.ball is None or not loop.goal_known:
+        stamp = loop.robot_stamp
+        if stamp is None or loop.ball_stamp is None or not loop.goal_known:
             return
-        try:
-            stamp = cdr.odometry_stamp(loop.robot)
-            paired = stamp == cdr.odometry_stamp(loop.ball)
-        except MessageError as error:
-            self.get_logger().warning(f'odometry ignored: {error}',
-                                      throttle_duration_sec=WARN_PERIOD)
-            return
+        paired = stamp == loop.ball_stamp
         if paired and stamp < loop.last_stamp and not self.finished:
             self.get_logger().warning(
                 f'odometry stamped {stamp} ns, before the last state ({loop.last_stamp} ns): '
@@ -243,16 +250,16 @@ class LearnerNode(ParameterNode):
         except ValueError as error:
             self.get_logger().warning(f'holding the last angle: {error}',
                                       throttle_duration_sec=WARN_PERIOD)
-            self.angle_pub.publish(Float64(data=loop.last_angle))
+            self.angle_pub.publish(cdr.encode_float64(loop.last_angle))
             return
         result = self.agent.step(state)
-        if self.reward_pub.get_subscription_count():  # nobody listening: skip the work
+        if self.reward_pub.listeners:  # nobody listening: skip the work
             self.reward_pub.publish(Float64(data=result.reward))
         if result.done:
             self.end_episode()
         else:
             loop.last_angle = result.angle
-            self.angle_pub.publish(Float64(data=result.angle))
+            self.angle_pub.publish(cdr.encode_float64(result.angle))
 
     def _state(self, robot: bytes, ball: bytes) -> np.ndarray:
         """Return the state of an odometry pair; ValueError if it cannot come from the sim."""
@@ -299,7 +306,7 @@ class LearnerNode(ParameterNode):
             # The command may have gone to a sim that died (or to a new one not matched
             # yet): a lockstep loop stalls for good without it. A paused sim holds one.
             self.get_logger().warning(f'sending the last angle {loop.last_angle!r} again')
-            self.angle_pub.publish(Float64(data=loop.last_angle))
+            self.angle_pub.publish(cdr.encode_float64(loop.last_angle))
 
     def request_reset(self) -> None:
         if self.loop.reset_future is not None:

@@ -7,37 +7,33 @@ speeds of the law are scaled to ``max_wheel_speed`` (ratio kept) and sent as a T
 ``linear.x = (V_r + V_l)/2``, ``angular.z = (V_r - V_l)/L``. A NaN/inf angle stops the
 robot (a zero Twist, so a lockstep loop keeps turning) with a throttled warning; so does
 an angle beyond +-2 pi (huge values are no angle: wrapping them would give noise).
-``wheel_separation`` and ``max_wheel_speed`` default to those of ``robot``.
+``wheel_separation`` and ``max_wheel_speed`` default to those of ``robot``. Both topics are
+taken and sent as serialized bytes (:mod:`pulltoy_ros.msgs.cdr`): it runs every lockstep
+step, and rclpy's message objects cost more than the law.
 """
 
 from __future__ import annotations
 
-import math
-
 from geometry_msgs.msg import Twist
-from pulltoy_ros.core.control import limit_wheels, pulltoy, thruster, wheels_to_twist
+from pulltoy_ros.core.control import angle_to_twist
 from pulltoy_ros.core.errors import ConfigError
 from pulltoy_ros.core.world import WorldConfig
+from pulltoy_ros.msgs import cdr
+from pulltoy_ros.msgs.errors import MessageError
 from pulltoy_ros.nodes.base import (
     HeldPublisher, main_of, non_negative_finite, one_of, Param, ParameterNode, positive_finite,
     robot_parameter, STREAM_QOS, WARN_PERIOD)
 from std_msgs.msg import Float64
 
 DEFAULTS = WorldConfig()
-MAX_ANGLE = 2.0 * math.pi  # rad; an angle from the front edge is within (-pi, pi]
 
 
-def angle_to_twist(angle: float, method: str, speed: float, gain: float,
-                   wheel_separation: float, max_wheel_speed: float) -> tuple[float, float]:
-    """``(linear.x, angular.z)`` the node publishes for ``angle``; raises on NaN/inf/huge."""
-    if abs(angle) > MAX_ANGLE:  # NaN passes on to the laws, which name it
-        raise ConfigError(f'{angle!r} rad is beyond +-2 pi')
-    if method == 'thruster':
-        wheels = thruster(angle, speed, gain, wheel_separation)
-    else:
-        wheels = pulltoy(angle, speed, gain)
-    linear, angular = wheels_to_twist(*limit_wheels(*wheels, max_wheel_speed), wheel_separation)
-    return float(linear), float(angular)
+def refused(data: bytes) -> str:
+    """Describe a refused message for the warning: its angle, or why it holds none."""
+    try:
+        return repr(cdr.decode_float64(data))
+    except MessageError:
+        return f'({len(data)} bytes, not a Float64)'
 
 
 class PulltoyNode(ParameterNode):
@@ -58,20 +54,19 @@ class PulltoyNode(ParameterNode):
         super().__init__('pulltoy_node', **kwargs)
         self.cmd_pub = HeldPublisher(self, Twist, 'cmd_vel')
         self.angle_sub = self.create_subscription(Float64, 'pulltoy/angle', self.on_angle,
-                                                  STREAM_QOS)
+                                                  STREAM_QOS, raw=True)
 
-    def on_angle(self, msg: Float64) -> None:
-        twist = Twist()
+    def on_angle(self, data: bytes) -> None:
+        values = self.values
         try:
-            values = self.values
-            twist.linear.x, twist.angular.z = angle_to_twist(
-                msg.data, values['method'], values['speed'], values['gain'],
-                values['wheel_separation'], values['max_wheel_speed'])
-        except ConfigError as error:
-            self.get_logger().warning(
-                f'robot stopped: pulltoy/angle {msg.data!r} refused: {error}',
-                throttle_duration_sec=WARN_PERIOD)
-        self.cmd_pub.publish(twist)
+            angle = cdr.decode_float64(data)
+            twist = angle_to_twist(angle, values['method'], values['speed'], values['gain'],
+                                   values['wheel_separation'], values['max_wheel_speed'])
+        except (ConfigError, MessageError) as error:
+            self.get_logger().warning(f'robot stopped: pulltoy/angle {refused(data)} refused: '
+                                      f'{error}', throttle_duration_sec=WARN_PERIOD)
+            twist = (0.0, 0.0)
+        self.cmd_pub.publish(cdr.encode_twist(*twist))
 
 
 main = main_of(PulltoyNode)

@@ -4,8 +4,10 @@ sim_node: one soccer world (the core's :class:`World` with N = 1) on ROS topics.
 Publishes ``robot/odom``, ``ball/odom`` (nav_msgs/Odometry, frame ``field``),
 ``goal/pose`` and ``own_goal/pose`` (PoseStamped, latched), ``/clock`` and
 ``field/markers``; subscribes ``cmd_vel`` (Twist); serves ``reset`` (Trigger) and
-``pause`` (SetBool). Every stamp is sim time: ``steps * control_period``. Under a
-namespace, ``-r /clock:=clock`` gives the graph its own ``<namespace>/clock``.
+``pause`` (SetBool). The odometry and cmd_vel, every step's messages, go out and come in
+as serialized bytes (:mod:`pulltoy_ros.msgs.cdr`). Every stamp is sim time:
+``steps * control_period``. Under a namespace, ``-r /clock:=clock`` gives the graph its
+own ``<namespace>/clock``.
 
 Real time (``lockstep: false``): a steady timer steps the world at ``rate`` Hz with the
 latest command, zero once no command came for ``cmd_timeout`` s. Lockstep: the state is
@@ -29,13 +31,14 @@ import numpy as np
 from pulltoy_ros.core.control import require_finite, twist_to_wheels
 from pulltoy_ros.core.errors import ConfigError
 from pulltoy_ros.core.world import Placement, Scenario, World
+from pulltoy_ros.msgs import cdr
 from pulltoy_ros.msgs.convert import goal_pose, reset_message, state_to_cdr, time_msg
+from pulltoy_ros.msgs.errors import MessageError
 from pulltoy_ros.nodes.base import (
-    LATCHED_QOS, length, main_of, non_negative_finite, one_of, Param, ParameterNode,
-    positive_finite, steady_clock, STREAM_QOS, WARN_PERIOD, world_config,
+    LATCHED_QOS, length, ListenedPublisher, main_of, non_negative_finite, one_of, Param,
+    ParameterNode, positive_finite, steady_clock, STREAM_QOS, WARN_PERIOD, world_config,
     world_config_reason, world_parameters)
 from pulltoy_ros.nodes.markers import field_markers, update_markers
-from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool, Trigger
 from visualization_msgs.msg import MarkerArray
@@ -51,7 +54,7 @@ SPEED_TOLERANCE = 1e-9  # relative; a limited command converted back and forth m
 class SimLoop:
     """What the sim keeps between callbacks: sim time, the command, the lockstep handshake."""
 
-    command_time: Time                         # node clock at the last cmd_vel
+    command_time: float = dataclasses.field(default_factory=time.monotonic)  # of the last cmd_vel
     paused: bool = False
     sim_ns: int = 0                            # every stamp: steps * control_period
     episode: int = 0                           # resets served
@@ -92,8 +95,7 @@ class SimNode(ParameterNode):
         super().__init__('sim_node', **kwargs)
         self.world = World(world_config(self.values))
         self.rng = np.random.default_rng(self.values['seed'])
-        self.loop = SimLoop(command_time=self.get_clock().now(),
-                            paused=self.values['start_paused'])
+        self.loop = SimLoop(paused=self.values['start_paused'])
         self._start_episode()
         self.markers = field_markers(self.world.config)
         self.robot_pub = self.create_publisher(Odometry, 'robot/odom', STREAM_QOS)
@@ -102,9 +104,10 @@ class SimNode(ParameterNode):
                                               LATCHED_QOS)
         self.own_goal_pub = self.create_publisher(PoseStamped, 'own_goal/pose',
                                                   LATCHED_QOS)
-        self.clock_pub = self.create_publisher(Clock, '/clock', STREAM_QOS)
-        self.marker_pub = self.create_publisher(MarkerArray, 'field/markers', STREAM_QOS)
-        self.cmd_sub = self.create_subscription(Twist, 'cmd_vel', self.on_cmd_vel, STREAM_QOS)
+        self.clock_pub = ListenedPublisher(self, Clock, '/clock')
+        self.marker_pub = ListenedPublisher(self, MarkerArray, 'field/markers')
+        self.cmd_sub = self.create_subscription(Twist, 'cmd_vel', self.on_cmd_vel, STREAM_QOS,
+                                                raw=True)
         self.reset_srv = self.create_service(Trigger, 'reset', self.on_reset)
         self.pause_srv = self.create_service(SetBool, 'pause', self.on_pause)
         self.match_timer = self.create_timer(MATCH_POLL, self.check_peers, clock=steady_clock())
@@ -131,10 +134,10 @@ class SimNode(ParameterNode):
         self.robot_pub.publish(robot)
         self.ball_pub.publish(ball)
         # Unheard topics are skipped: rclpy would serialize them for nobody.
-        if self.values['publish_clock'] and self.clock_pub.get_subscription_count():
+        if self.values['publish_clock'] and self.clock_pub.listeners:
             self.clock_pub.publish(Clock(clock=time_msg(loop.sim_ns)))
         if (self.marker_period_ns and loop.sim_ns >= loop.next_marker_ns
-                and self.marker_pub.get_subscription_count()):
+                and self.marker_pub.listeners):
             loop.next_marker_ns = loop.sim_ns + self.marker_period_ns
             self.marker_pub.publish(update_markers(self.markers, self.world.state[:, 0],
                                                    time_msg(loop.sim_ns)))
@@ -147,7 +150,7 @@ class SimNode(ParameterNode):
         if self.loop.paused:
             return
         timeout = self.values['cmd_timeout']
-        age = (self.get_clock().now() - self.loop.command_time).nanoseconds * 1e-9
+        age = time.monotonic() - self.loop.command_time
         self.step(*((0.0, 0.0) if timeout and age > timeout else self.loop.command))
 
     def check_peers(self) -> None:
@@ -185,25 +188,26 @@ class SimNode(ParameterNode):
 
     # -- callbacks --------------------------------------------------------------------
 
-    def on_cmd_vel(self, msg: Twist) -> None:
+    def on_cmd_vel(self, data: bytes) -> None:
         config = self.world.config
+        linear = angular = 0.0
         try:
-            wheels = require_finite('wheel speeds', twist_to_wheels(
-                msg.linear.x, msg.angular.z, config.wheel_separation))
-        except ConfigError as error:
+            linear, angular = cdr.decode_twist(data)
+            right, left = twist_to_wheels(linear, angular, config.wheel_separation)
+            command = (require_finite('wheel speeds', right), require_finite('wheel speeds', left))
+        except (ConfigError, MessageError) as error:
             self.get_logger().warning(f'cmd_vel ignored, robot stopped: {error}',
                                       throttle_duration_sec=WARN_PERIOD)
-            wheels = np.zeros(2)
-        if np.abs(wheels).max() > config.max_wheel_speed * (1.0 + SPEED_TOLERANCE):
+            command = (0.0, 0.0)
+        if max(map(abs, command)) > config.max_wheel_speed * (1.0 + SPEED_TOLERANCE):
             self.get_logger().warning(
-                f'cmd_vel (linear.x {msg.linear.x!r}, angular.z {msg.angular.z!r}) asks for '
-                f'wheel speeds {wheels.tolist()} m/s, beyond max_wheel_speed '
+                f'cmd_vel (linear.x {linear!r}, angular.z {angular!r}) asks for '
+                f'wheel speeds {list(command)} m/s, beyond max_wheel_speed '
                 f'{config.max_wheel_speed}: the world scales them down (ratio kept)',
                 throttle_duration_sec=WARN_PERIOD)
-        command = (float(wheels[0]), float(wheels[1]))
         loop = self.loop
         loop.command = command
-        loop.command_time = self.get_clock().now()
+        loop.command_time = time.monotonic()
         if self.values['lockstep']:
             loop.start_sent = None  # answered
             if loop.paused:

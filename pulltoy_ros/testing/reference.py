@@ -16,10 +16,9 @@ import numpy as np
 
 from pulltoy_ros.core.agent import Agent, EpisodeResult, Mode
 from pulltoy_ros.core.args import LearnerArgs
-from pulltoy_ros.core.control import twist_to_wheels
+from pulltoy_ros.core.control import angle_to_twist, twist_to_wheels
 from pulltoy_ros.core.world import Placement, World, WorldConfig
 from pulltoy_ros.msgs.convert import odometry_to_state, state_to_odometry
-from pulltoy_ros.nodes.pulltoy_node import angle_to_twist
 
 
 class Reference(NamedTuple):

@@ -8,7 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 import numpy as np
 from pulltoy_ros.core.control import (
-    limit_wheels, pulltoy, require_finite, thruster, twist_to_wheels, wheels_to_twist)
+    angle_to_twist, limit_wheels, pulltoy, require_finite, thruster, twist_to_wheels,
+    wheels_to_twist)
 from pulltoy_ros.core.errors import ConfigError
 import pytest
 
@@ -145,3 +146,32 @@ def test_config_error_is_a_value_error():
 def test_pulltoy_never_asks_more_than_sqrt2_times_the_speed(phis):
     v_right, v_left = pulltoy(np.array(phis), 1.0, 1.0)
     assert np.max(np.abs(np.concatenate([v_right, v_left]))) <= SQRT2 + 1e-12
+
+
+@settings(max_examples=300)
+@given(st.floats(-2 * math.pi, 2 * math.pi), st.sampled_from(['pulltoy', 'thruster']),
+       st.floats(0.0, 3.0), st.floats(0.0, 50.0), st.floats(0.02, 0.5), st.floats(0.1, 3.0))
+def test_angle_to_twist_is_the_law_the_limit_and_the_twist_bit_for_bit(
+        angle, method, speed, gain, separation, max_speed):
+    """pulltoy_node's one compiled call equals the array functions chained."""
+    if method == 'thruster':
+        wheels = thruster(angle, speed, gain, separation)
+    else:
+        wheels = pulltoy(angle, speed, gain)
+    expected = wheels_to_twist(*limit_wheels(*wheels, max_speed), separation)
+    got = angle_to_twist(angle, method, speed, gain, separation, max_speed)
+    assert got == (float(expected[0]), float(expected[1]))
+
+
+@pytest.mark.parametrize('angle, reason', [
+    (math.nan, 'must be finite'), (math.inf, 'beyond'), (-7.0, 'beyond'), (1e300, 'beyond')])
+def test_angle_to_twist_refuses_what_is_no_angle(angle, reason):
+    with pytest.raises(ConfigError, match=reason):
+        angle_to_twist(angle, 'pulltoy', 1.0, 1.0, 0.075, 1.2)
+
+
+def test_one_number_stays_a_float_and_is_checked():
+    assert require_finite('speed', 2) == 2.0 and type(require_finite('speed', 2)) is float
+    with pytest.raises(ConfigError, match='^speed must be finite, got inf'):
+        require_finite('speed', math.inf)
+    assert twist_to_wheels(1.0, 2.0, 0.1) == (1.1, 0.9)
