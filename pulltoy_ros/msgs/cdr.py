@@ -4,7 +4,7 @@ The XCDR1 little-endian layout of the graph's Jazzy messages, one message at a t
 A serialized message is a 4-byte encapsulation header, then fields aligned to their size
 relative to the end of that header, strings as a uint32 length (with the NUL) and the
 bytes. The lockstep nodes publish and subscribe raw (``publish(bytes)``,
-``create_subscription(..., raw=True)``) with these: :class:`OdometryEncoder`,
+``create_subscription(..., raw=True)``) with these: :class:`OdometryLayout`,
 :func:`decode_odometry`, :func:`header_frame_id`, the Float64 / Twist pairs and the
 DiagnosticStatus reader, because building and deserializing the rclpy message objects
 cost more per step than the whole physics step. The bag analysis reads the same fields
@@ -37,13 +37,13 @@ def aligned(position, width: int):
     return (position + (width - 1)) & ~(width - 1)
 
 
-class OdometryEncoder:
+class OdometryLayout:
     """
-    nav_msgs/Odometry serialized in one ``struct.pack``, for fixed frame ids.
+    nav_msgs/Odometry in fixed frame ids: serialized in one ``struct.pack``, read in one unpack.
 
     Covariances, z and the unused twist components are zero (pad bytes), as in the
     messages the sim builds; :meth:`encode` takes the nine fields of
-    :data:`ODOMETRY_FIELDS` in that order.
+    :data:`ODOMETRY_FIELDS` in that order and :meth:`fields` gives them back.
     """
 
     def __init__(self, frame_id: str, child_frame_id: str):
@@ -55,6 +55,9 @@ class OdometryEncoder:
         self._struct = struct.Struct(
             f'<4siII{len(frame)}s{child_at - 12 - len(frame)}xI{len(child)}s'
             f'{pose_at - child_at - 4 - len(child)}x2d8x4d288x2d24xd288x')
+        # What sits between the stamp and the pose: the two frame ids, as encode writes them.
+        self._frames = self.encode(0, *[0.0] * len(ODOMETRY_FIELDS))[12:ENCAPSULATION + pose_at]
+        self._pose_at = ENCAPSULATION + pose_at
 
     def encode(self, stamp_ns: int, x: float, y: float, qx: float, qy: float, qz: float,
                qw: float, vx: float, vy: float, wz: float) -> bytes:
@@ -62,6 +65,13 @@ class OdometryEncoder:
         return self._struct.pack(head, stamp_ns // 1_000_000_000, stamp_ns % 1_000_000_000,
                                  frame_length, frame, child_length, child,
                                  x, y, qx, qy, qz, qw, vx, vy, wz)
+
+    def fields(self, data: bytes) -> tuple[float, ...]:
+        """:func:`decode_odometry` of ``data``, by one unpack when it has these frame ids."""
+        if (len(data) < self._struct.size or data[1] != CDR_LE
+                or data[12:self._pose_at] != self._frames):
+            return decode_odometry(data)
+        return _ODOMETRY_UNPACK.unpack_from(data, self._pose_at)
 
 
 def _check(data: bytes, minimum: int, what: str) -> None:

@@ -88,14 +88,14 @@ def state_to_odometry(state: np.ndarray, config: WorldConfig, stamp_ns: int,
             _fill(ball_out, stamp_ns, BALL_FRAME, ball))
 
 
-ROBOT_ENCODER = cdr.OdometryEncoder(FIELD_FRAME, ROBOT_FRAME)
-BALL_ENCODER = cdr.OdometryEncoder(FIELD_FRAME, BALL_FRAME)
+ROBOT_ODOMETRY = cdr.OdometryLayout(FIELD_FRAME, ROBOT_FRAME)
+BALL_ODOMETRY = cdr.OdometryLayout(FIELD_FRAME, BALL_FRAME)
 
 
 def state_to_cdr(state: np.ndarray, config: WorldConfig, stamp_ns: int) -> tuple[bytes, bytes]:
     """Return :func:`state_to_odometry` already serialized (CDR), for ``publish(bytes)``."""
     robot, ball = odometry_fields(state, config)
-    return ROBOT_ENCODER.encode(stamp_ns, *robot), BALL_ENCODER.encode(stamp_ns, *ball)
+    return ROBOT_ODOMETRY.encode(stamp_ns, *robot), BALL_ODOMETRY.encode(stamp_ns, *ball)
 
 
 def state_from_fields(robot: OdometryFields, ball: OdometryFields,
@@ -130,7 +130,7 @@ def odometry_to_state(robot: Odometry, ball: Odometry, config: WorldConfig) -> n
 
 def cdr_to_state(robot: bytes, ball: bytes, config: WorldConfig) -> np.ndarray:
     """:func:`odometry_to_state` of two serialized Odometry; MessageError on bad data."""
-    return state_from_fields(cdr.decode_odometry(robot), cdr.decode_odometry(ball), config)
+    return state_from_fields(ROBOT_ODOMETRY.fields(robot), BALL_ODOMETRY.fields(ball), config)
 
 
 def goal_pose(goal: tuple[float, float], stamp_ns: int) -> PoseStamped:

@@ -131,11 +131,12 @@ class SimNode(ParameterNode):
         # Serialized by hand (msgs.cdr): rclpy message objects cost more than the step.
         loop = self.loop
         robot, ball = state_to_cdr(self.world.state[:, 0], self.world.config, loop.sim_ns)
-        self.robot_pub.publish(robot)
-        self.ball_pub.publish(ball)
-        # Unheard topics are skipped: rclpy would serialize them for nobody.
+        # Unheard topics are skipped: rclpy would serialize them for nobody. The clock goes
+        # first: whatever answers the state (the learner, the end of a run) comes after it.
         if self.values['publish_clock'] and self.clock_pub.listeners:
             self.clock_pub.publish(Clock(clock=time_msg(loop.sim_ns)))
+        self.robot_pub.publish(robot)
+        self.ball_pub.publish(ball)
         if (self.marker_period_ns and loop.sim_ns >= loop.next_marker_ns
                 and self.marker_pub.listeners):
             loop.next_marker_ns = loop.sim_ns + self.marker_period_ns

@@ -62,3 +62,14 @@ def test_small_messages_round_trip_through_rclpy():
     twist = deserialize_message(cdr.encode_twist(0.5, -3.0), Twist)
     assert (twist.linear.x, twist.angular.z) == (0.5, -3.0)
     assert cdr.decode_twist(serialize_message(twist)) == (0.5, -3.0)
+
+
+def test_a_layout_reads_other_frame_ids_as_the_general_decoder_does():
+    layout = cdr.OdometryLayout('field', 'robot')
+    msg = Odometry()
+    msg.header.frame_id, msg.child_frame_id = 'map', 'base_link'
+    msg.pose.pose.position.y, msg.twist.twist.linear.x = -0.5, 0.75
+    data = serialize_message(msg)
+    assert layout.fields(data) == cdr.decode_odometry(data)
+    ours = layout.encode(STAMP_NS, *range(1, 10))
+    assert layout.fields(ours) == cdr.decode_odometry(ours) == tuple(map(float, range(1, 10)))

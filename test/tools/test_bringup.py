@@ -73,7 +73,10 @@ def test_a_graph_under_a_namespace_records_its_namespaced_topics(tmp_path):
     # after its odometry readers (the start goes out on those), so the run's first ticks
     # can be missing from the bag (2 of 3 clean-clone runs lacked the first), never a later
     # one, and none that is not a state's.
-    assert clocks and clocks == states[len(states) - len(clocks):], (states[:3], clocks[:3])
+    missing = sorted(set(states) - set(clocks))
+    assert clocks and clocks == states[len(states) - len(clocks):], (
+        f'{len(states)} states, {len(clocks)} clocks; states without a clock: {missing[:5]}'
+        f' (first state {states[0]}, last {states[-1]})')
     # The generated file keys every node's section for any namespace, each one last.
     document = yaml.safe_load((tmp_path / 'params.yaml').read_text())
     assert list(document)[-len(NODES):] == [f'/**/{name}' for name in NODES]
