@@ -159,15 +159,17 @@ def close_and_time(executor, matched, kick, started, times: list[float], key: st
 
 
 def spin_member(nodes, executor, lead) -> None:
-    """Run ``lead`` (the timing member) or spin until stopped; then shut the member down."""
+    """Run ``lead`` (the timing member) or spin as the nodes do until stopped; shut down."""
     import rclpy
+    from rclpy.executors import ExternalShutdownException
+
+    from pulltoy_ros.nodes.rclpy_workarounds import spin
     try:
         if lead is not None:
             lead()
         else:
-            while rclpy.ok():
-                executor.spin_once(timeout_sec=0.1)
-    except KeyboardInterrupt:
+            spin(executor)
+    except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         executor.shutdown()

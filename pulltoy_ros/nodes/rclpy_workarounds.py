@@ -31,9 +31,16 @@ from rclpy.impl.implementation_singleton import rclpy_implementation
 # with a spin() that works, MultiThreadedExecutor, stalls on topics (about 6 round trips a
 # second): ros2/rclpy#1452 (far slower than the single-threaded one, on Jazzy), fixed by
 # ros2/rclpy#1547 (Nov 2025).
-def spin(executor, context=None) -> None:
-    """Spin until shutdown with the loop that works (and is fastest) in this rclpy build."""
-    while rclpy.ok(context=context):
+def spin(executor) -> None:
+    """
+    Spin until shutdown with the loop that works (and is fastest) in this rclpy build.
+
+    No ``rclpy.ok()`` between callbacks: it costs 5 us a call, more than a lockstep node's
+    own work, and spin_once ends the loop itself, raising KeyboardInterrupt (SIGINT) or
+    ExternalShutdownException (SIGTERM, a shutdown elsewhere) within a millisecond, even
+    while it waits (probed 22 Dec 2026).
+    """
+    while True:
         executor.spin_once(timeout_sec=0.1)
 
 
