@@ -299,13 +299,15 @@ def _drive(graph, options: GraphOptions, params: Path) -> GraphResult:
     label = f'{options.task} {"composed" if options.composed else "3 processes"}'
     stream = sys.stderr if options.progress else io.StringIO()
     with Progress(options.episodes, label, stream) as bar:
-        seen = 0
+        seen = wins = 0
         while seen < options.episodes:
             graph.spin_until(lambda: len(episodes) > seen, max(deadline - time.monotonic(), 0.1),
                              f'episode {seen + 1} of {options.episodes}')
+            # Only the new ones: the probe must keep up with the learner's keep-last queue
+            # (summing over every episode at each one lost episodes past 2,000 at 125/s).
             fresh = [episode_record(m) for m in episodes.messages[seen:]]
             seen = len(episodes)
-            wins = sum(episode_record(m)['success'] for m in episodes.messages)
+            wins += sum(record['success'] for record in fresh)
             bar.update(len(fresh), f'success {100 * wins / seen:.0f} %')
     wall = time.monotonic() - first_step[0]
     records = [episode_record(m) for m in episodes.messages[:options.episodes]]
