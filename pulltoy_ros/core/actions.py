@@ -35,7 +35,7 @@ import numpy as np
 
 from pulltoy_ros.core import kernels
 from pulltoy_ros.core.errors import parse_choice
-from pulltoy_ros.core.geometry import wrap_angle
+from pulltoy_ros.core.geometry import wrap_angle, wrap_float
 
 
 class ActionKind(enum.StrEnum):
@@ -103,7 +103,10 @@ class ActionSet:
         if not self.relative_to_ball:
             return 0.0
         if self.switch > 0:
-            return np.where(obs.ball_distance < self.switch, obs.goal_angle, obs.ball_angle)
+            near = obs.ball_distance < self.switch
+            if isinstance(near, bool):  # one world's floats: numpy's where costs 4 us on them
+                return obs.goal_angle if near else obs.ball_angle
+            return np.where(near, obs.goal_angle, obs.ball_angle)
         return obs.ball_angle
 
     def angles(self, actions: np.ndarray, obs) -> np.ndarray:
@@ -111,6 +114,18 @@ class ActionSet:
         if self.relative_to_ball:
             return wrap_angle(self.references(obs) + self.offsets[actions])
         return self.offsets[actions]
+
+    def angle(self, action: int, obs) -> float:
+        """:meth:`angles` of one world's action, on the floats of its (finite) observation."""
+        offset = self.offset_values[action]
+        if self.relative_to_ball:
+            return wrap_float(self.references(obs) + offset)
+        return offset
+
+    @functools.cached_property
+    def offset_values(self) -> tuple[float, ...]:
+        """Return the offsets as floats, for :meth:`angle`."""
+        return tuple(self.offsets.tolist())
 
     def nearest(self, angle: np.ndarray, obs) -> np.ndarray:
         """Return the action whose phi_f is nearest to ``angle`` (rad) in each world."""

@@ -178,5 +178,5 @@ class Agent:
                            self._random_action, self.epsilon)
         action = int(self._ints[kernels.I_HELD_ACTION, 0])
         obs = Observation(index, ball_angle, ball_distance, goal_angle, np.nan)
-        return StepResult(float(self.problem.actions.angles(action, obs)), reward, False, False,
-                          action, index)
+        return StepResult(self.problem.actions.angle(action, obs), reward, False, False, action,
+                          index)

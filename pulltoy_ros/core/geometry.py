@@ -14,10 +14,18 @@ def wrap_angle(angle):
     """Wrap angles to (-pi, pi], so that +pi keeps its sign as in eq. (1.2)."""
     angle = np.asarray(angle, dtype=float)
     if angle.ndim == 0 and math.isfinite(angle):
-        # One angle (the nodes' case): the same IEEE operations on Python floats, ~10x
-        # cheaper than numpy calls on a 0-d array.
-        return np.float64(_wrap(float(angle), math.floor, min))
+        return np.float64(wrap_float(float(angle)))
     return _wrap(angle, np.floor, np.minimum)
+
+
+def wrap_float(angle: float) -> float:
+    """
+    :func:`wrap_angle` of one finite float, as a float.
+
+    The same IEEE operations on Python floats, ~10x cheaper than numpy calls on a 0-d
+    array: the nodes wrap a few angles every step.
+    """
+    return _wrap(angle, math.floor, min)
 
 
 def _wrap(angle, floor, minimum):
@@ -41,4 +49,4 @@ def yaw_to_quaternion(yaw) -> tuple[float, float, float, float]:
 def quaternion_to_yaw(x: float, y: float, z: float, w: float) -> float:
     """Yaw (rotation about z, radians in (-pi, pi]) of a quaternion; roll and pitch ignored."""
     yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    return _wrap(yaw, math.floor, min) if math.isfinite(yaw) else yaw
+    return wrap_float(yaw) if math.isfinite(yaw) else yaw
