@@ -54,7 +54,7 @@ SPEED_TOLERANCE = 1e-9  # relative; a limited command converted back and forth m
 class SimLoop:
     """What the sim keeps between callbacks: sim time, the command, the lockstep handshake."""
 
-    command_time: float = dataclasses.field(default_factory=time.monotonic)  # of the last cmd_vel
+    command_time: float = dataclasses.field(default_factory=time.monotonic)  # s, last cmd_vel
     paused: bool = False
     sim_ns: int = 0                            # every stamp: steps * control_period
     episode: int = 0                           # resets served
