@@ -207,7 +207,7 @@ def subscriber_names(node, topic: str) -> set[str]:
     return {info.node_name for info in node.get_subscriptions_info_by_topic(name)}
 
 
-def _terminate_on_sigterm(signum, frame) -> None:
+def _interrupt(signum, frame) -> None:
     raise KeyboardInterrupt
 
 
@@ -236,13 +236,17 @@ def run_graph(options: GraphOptions) -> GraphResult:
         lease = DomainLease(int(os.environ.get('ROS_DOMAIN_ID', '0') or 0), None)
         env = dict(os.environ)
         env.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', str(PROFILE_FILE))
-    previous_sigterm = signal.signal(signal.SIGTERM, _terminate_on_sigterm)
+    previous = {number: signal.signal(number, _interrupt)
+                for number in (signal.SIGTERM, signal.SIGINT)}
     try:
         with NodeGraph(lease, workdir, probe_name='pulltoy_bringup', env=env,
                        namespace=namespace) as graph:
+            for number in previous:  # from here on, stop at the probe's next safe point
+                signal.signal(number, graph.stop_signal)
             return _drive(graph, options, params)
     finally:
-        signal.signal(signal.SIGTERM, previous_sigterm)
+        for number, handler in previous.items():
+            signal.signal(number, handler)
         if tmp is not None:
             tmp.cleanup()
 

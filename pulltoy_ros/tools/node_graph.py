@@ -410,6 +410,8 @@ class NodeGraph:
         self.context: Context | None = None
         self.node: Node | None = None
         self.executor = None
+        self._in_executor = False   # the main thread is inside executor.spin_once
+        self._stop_pending = False  # a stop signal came meanwhile (stop_signal)
 
     # -- lifecycle ----------------------------------------------------------------------
 
@@ -490,7 +492,28 @@ class NodeGraph:
     # -- waiting ------------------------------------------------------------------------
 
     def spin_once(self, timeout: float = 0.01) -> None:
-        self.executor.spin_once(timeout_sec=timeout)
+        self._in_executor = True
+        try:
+            self.executor.spin_once(timeout_sec=timeout)
+        finally:
+            self._in_executor = False
+        if self._stop_pending:
+            self._stop_pending = False
+            raise KeyboardInterrupt
+
+    def stop_signal(self, signum, frame) -> None:
+        """
+        Handle SIGINT / SIGTERM: raise KeyboardInterrupt, but never inside the executor.
+
+        A signal handler runs wherever the main thread is; inside ``spin_once`` that is
+        rclpy's C++ handing a message to a Python callback, and an exception raised there
+        came out as pybind11's "Unable to convert call argument" (a bring-up stopped by
+        SIGTERM then exited 1, clean-clone runs). There it waits until ``spin_once`` returns.
+        """
+        if self._in_executor:
+            self._stop_pending = True
+        else:
+            raise KeyboardInterrupt
 
     def spin_until(self, predicate: Callable[[], bool], timeout: float, what: str) -> None:
         """Spin the probe until ``predicate()`` holds; raise :class:`GraphTimeout` after."""
@@ -503,13 +526,13 @@ class NodeGraph:
             if dead:
                 raise RuntimeError(f'while waiting for {what}: process {dead[0].name} exited '
                                    f'with {dead[0].returncode}' + self._process_report())
-            self.executor.spin_once(timeout_sec=0.005)
+            self.spin_once(0.005)
 
     def spin_for(self, seconds: float) -> None:
         """Keep spinning the probe for ``seconds`` (to observe that nothing happens)."""
         deadline = time.monotonic() + seconds
         while time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=min(0.01, max(deadline - time.monotonic(), 0)))
+            self.spin_once(min(0.01, max(deadline - time.monotonic(), 0)))
 
     def _process_report(self) -> str:
         lines = []
