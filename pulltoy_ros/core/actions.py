@@ -117,15 +117,10 @@ class ActionSet:
 
     def angle(self, action: int, obs) -> float:
         """:meth:`angles` of one world's action, on the floats of its (finite) observation."""
-        offset = self.offset_values[action]
+        offset = float(self.offsets[action])
         if self.relative_to_ball:
             return wrap_float(self.references(obs) + offset)
         return offset
-
-    @functools.cached_property
-    def offset_values(self) -> tuple[float, ...]:
-        """Return the offsets as floats, for :meth:`angle`."""
-        return tuple(self.offsets.tolist())
 
     def nearest(self, angle: np.ndarray, obs) -> np.ndarray:
         """Return the action whose phi_f is nearest to ``angle`` (rad) in each world."""
