@@ -27,7 +27,7 @@ from pulltoy_ros.bag.errors import BagError
 from pulltoy_ros.bag.reader import BagReader, Batch
 from pulltoy_ros.bag.writer import RUN_METADATA
 from pulltoy_ros.core.control import twist_to_wheels
-from pulltoy_ros.core.geometry import wrap_angle
+from pulltoy_ros.core.geometry import quaternion_yaws, wrap_angle
 from pulltoy_ros.core.robots import DEFAULT_ROBOT, ROBOT_BEFORE_PROFILES, robot_config, ROBOTS
 from pulltoy_ros.core.world import (
     BALL_VX, BALL_VY, BALL_X, BALL_Y, ROBOT_X, ROBOT_Y, ROBOT_YAW, STATE_SIZE, V_LEFT,
@@ -173,8 +173,7 @@ def states_from_odometry(robot: dict[str, np.ndarray], ball: dict[str, np.ndarra
     states[:, ROBOT_X] = robot['x']
     states[:, ROBOT_Y] = robot['y']
     x, y, z, w = robot['qx'], robot['qy'], robot['qz'], robot['qw']
-    states[:, ROBOT_YAW] = wrap_angle(np.arctan2(2.0 * (w * z + x * y),
-                                                 1.0 - 2.0 * (y * y + z * z)))
+    states[:, ROBOT_YAW] = quaternion_yaws(x, y, z, w)
     states[:, V_RIGHT], states[:, V_LEFT] = twist_to_wheels(robot['vx'], robot['wz'],
                                                             config.wheel_separation)
     states[:, BALL_X] = ball['x']

@@ -54,6 +54,8 @@ def call_every_kernel() -> None:
     k.pulltoy_angle(0.1, 1.0)
     k.angle_command(0.1, False, 1.0, 1.0, 0.075, 1.2)
     k.unit_vectors(values, np.zeros((2, n)))
+    k.quaternion_yaws(values, values, values, values, values.copy())
+    k.quaternion_yaw(0.0, 0.0, 0.0, 1.0)
     k.action_wheels_worlds(state, heading, heading_yaw, o, np.zeros((2, k.ACTION_COLUMNS)),
                            index, 1.0, np.zeros((2, n)))
     table = np.zeros((2, 4))

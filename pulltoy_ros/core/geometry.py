@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 
+from pulltoy_ros.core import kernels
+
 
 TWO_PI = 2.0 * np.pi
 
@@ -48,5 +50,17 @@ def yaw_to_quaternion(yaw) -> tuple[float, float, float, float]:
 
 def quaternion_to_yaw(x: float, y: float, z: float, w: float) -> float:
     """Yaw (rotation about z, radians in (-pi, pi]) of a quaternion; roll and pitch ignored."""
-    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    return wrap_float(yaw) if math.isfinite(yaw) else yaw
+    return kernels.quaternion_yaw(float(x), float(y), float(z), float(w))
+
+
+def quaternion_yaws(x, y, z, w) -> np.ndarray:
+    """
+    :func:`quaternion_to_yaw` of arrays of quaternion components, bit for bit.
+
+    One compiled loop over libm's atan2: numpy's own ``arctan2`` on arrays takes SIMD
+    routines on some CPUs (AVX-512), an ulp away from libm's now and then.
+    """
+    x, y, z, w = (np.ascontiguousarray(c, dtype=float) for c in (x, y, z, w))
+    out = np.empty(x.shape)
+    kernels.quaternion_yaws(x.ravel(), y.ravel(), z.ravel(), w.ravel(), out.reshape(-1))
+    return out

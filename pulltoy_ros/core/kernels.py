@@ -82,6 +82,20 @@ def wrap(angle):
     return min(wrapped, math.pi)
 
 
+@kernel
+def quaternion_yaw(x, y, z, w):
+    """Yaw of a quaternion in (-pi, pi] (roll and pitch ignored); NaN or inf stays as it is."""
+    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return wrap(yaw) if math.isfinite(yaw) else yaw
+
+
+@kernel
+def quaternion_yaws(x, y, z, w, out):
+    """:func:`quaternion_yaw` of each quaternion (x[i], y[i], z[i], w[i]) into ``out``."""
+    for i in range(out.size):
+        out[i] = quaternion_yaw(x[i], y[i], z[i], w[i])
+
+
 @inlined
 def series_turn(angle):
     """

@@ -16,7 +16,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 import numba
 import numpy as np
-from pulltoy_ros.core import compiled, kernels
+from pulltoy_ros.core import compiled, geometry, kernels
 from pulltoy_ros.core.args import LearnerArgs
 from pulltoy_ros.core.control import pulltoy
 from pulltoy_ros.core.episodes import Problem
@@ -42,6 +42,24 @@ def test_half_turn_series_is_within_an_ulp_of_libm_over_its_range():
 def test_half_turn_beyond_the_series_is_libm():
     assert kernels.half_turn(0.3) == (math.cos(0.3), math.sin(0.3))
     assert kernels.half_turn(0.0) == (1.0, 0.0)
+
+
+def test_quaternion_yaws_are_libms_atan2_of_each_quaternion_bit_for_bit():
+    # The bag analysis decodes yaws in batches, the learner one at a time: they must agree
+    # on every CPU (numpy's arctan2 on arrays is an ulp off libm's now and then on AVX-512).
+    rng = np.random.default_rng(7)
+    yaws = np.concatenate([rng.uniform(-math.pi, math.pi, 20000), [math.pi, -math.pi, 0.0]])
+    z, w = np.sin(0.5 * yaws), np.cos(0.5 * yaws)
+    tilt = np.zeros_like(yaws)
+    tilt[::2] = rng.normal(0.0, 1e-3, tilt[::2].shape)  # roll/pitch noise in half of them
+    by_hand = [geometry.wrap_float(math.atan2(2.0 * (wi * zi + xi * yi),
+                                              1.0 - 2.0 * (yi * yi + zi * zi)))
+               for xi, yi, zi, wi in zip(tilt, tilt, z, w)]
+    batch = geometry.quaternion_yaws(tilt, tilt, z, w)
+    assert batch.tolist() == by_hand
+    assert [geometry.quaternion_to_yaw(*q) for q in zip(tilt, tilt, z, w)] == by_hand
+    assert math.isnan(geometry.quaternion_to_yaw(0.0, 0.0, math.nan, 1.0))
+    assert geometry.quaternion_yaws([0.0], [0.0], [0.0], [-1.0]).tolist() == [0.0]
 
 
 @settings(max_examples=300, deadline=None)
