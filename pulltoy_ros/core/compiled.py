@@ -7,14 +7,15 @@ valid until ``kernels.py`` changes. :func:`compile_kernels` calls every kernel o
 small inputs of the run-time types: it compiles the lot after a change (about a minute on
 an idle machine, and says so, with the time) and otherwise loads it in a fraction of a
 second. The nodes call it before they create themselves on the graph, the test session
-before its first test, the set-up (``make``) once after installing.
+before its first test, the set-up (``make``) once after installing; the nodes' own kernels
+(:mod:`pulltoy_ros.msgs.cdr_kernels`, above the core) come in through its ``also``.
 """
 
 from __future__ import annotations
 
 import sys
 import time
-from typing import Callable
+from typing import Callable, Sequence
 
 from numba.core import event as numba_event
 import numpy as np
@@ -89,8 +90,9 @@ class CompileNotice(numba_event.Listener):
     def on_start(self, event):
         if not self.compiled:
             self.compiled = True
-            self.say('pulltoy_ros: compiling the core kernels (first run after a change of '
-                     'pulltoy_ros/core/kernels.py; numba caches them on disk)...')
+            self.say('pulltoy_ros: compiling the kernels (first run after a change of their '
+                     'source, pulltoy_ros/core/kernels.py or msgs/cdr_kernels.py; numba caches '
+                     'them on disk)...')
 
     def on_end(self, event):
         """Nothing to say at the end of each function; announce_compilation sums up."""
@@ -104,23 +106,27 @@ def announce_compilation(say: Callable[[str], None], call: Callable[[], object])
         call()
     seconds = time.perf_counter() - began
     if notice.compiled:
-        say(f'pulltoy_ros: compiled the core kernels in {seconds:.1f} s')
+        say(f'pulltoy_ros: compiled the kernels in {seconds:.1f} s')
     return seconds
 
 
-_ready = False
+_ready: set[Callable[[], None]] = set()
 
 
-def compile_kernels(log: Callable[[str], None] | None = None) -> float:
+def compile_kernels(log: Callable[[str], None] | None = None,
+                    also: Sequence[Callable[[], None]] = ()) -> float:
     """
-    Compile or load every kernel; return the seconds it took (0 after the first call).
+    Compile or load every kernel; return the seconds it took (0 once all are ready).
 
-    ``log`` (default: a line on stderr) hears of a compilation, never of a cache load.
+    ``also``: the ``call_every_kernel`` of kernel modules above the core (the nodes' own,
+    :mod:`pulltoy_ros.msgs.cdr_kernels`). ``log`` (default: a line on stderr) hears of a
+    compilation, never of a cache load.
     """
-    global _ready
-    if _ready:
+    calls = [call for call in (call_every_kernel, *also) if call not in _ready]
+    if not calls:
         return 0.0
     seconds = announce_compilation(
-        log or (lambda text: print(text, file=sys.stderr, flush=True)), call_every_kernel)
-    _ready = True
+        log or (lambda text: print(text, file=sys.stderr, flush=True)),
+        lambda: [call() for call in calls])
+    _ready.update(calls)
     return seconds

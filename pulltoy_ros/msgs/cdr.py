@@ -56,8 +56,14 @@ class OdometryLayout:
             f'<4siII{len(frame)}s{child_at - 12 - len(frame)}xI{len(child)}s'
             f'{pose_at - child_at - 4 - len(child)}x2d8x4d288x2d24xd288x')
         # What sits between the stamp and the pose: the two frame ids, as encode writes them.
-        self._frames = self.encode(0, *[0.0] * len(ODOMETRY_FIELDS))[12:ENCAPSULATION + pose_at]
-        self._pose_at = ENCAPSULATION + pose_at
+        self.frames = self.encode(0, *[0.0] * len(ODOMETRY_FIELDS))[12:ENCAPSULATION + pose_at]
+        self.pose_at = ENCAPSULATION + pose_at  # byte offset of the pose in the message
+        # Which of those bytes carry the frame ids (lengths and text), not alignment padding:
+        # rclpy's serializer leaves its padding bytes as they were in memory.
+        significant = bytearray(len(self.frames))
+        significant[:4 + len(frame)] = b'\1' * (4 + len(frame))
+        significant[child_at - 8:child_at - 4 + len(child)] = b'\1' * (4 + len(child))
+        self.significant = bytes(significant)
 
     def encode(self, stamp_ns: int, x: float, y: float, qx: float, qy: float, qz: float,
                qw: float, vx: float, vy: float, wz: float) -> bytes:
@@ -69,9 +75,9 @@ class OdometryLayout:
     def fields(self, data: bytes) -> tuple[float, ...]:
         """:func:`decode_odometry` of ``data``, by one unpack when it has these frame ids."""
         if (len(data) < self._struct.size or data[1] != CDR_LE
-                or data[12:self._pose_at] != self._frames):
+                or data[12:self.pose_at] != self.frames):
             return decode_odometry(data)
-        return _ODOMETRY_UNPACK.unpack_from(data, self._pose_at)
+        return _ODOMETRY_UNPACK.unpack_from(data, self.pose_at)
 
 
 def _check(data: bytes, minimum: int, what: str) -> None:

@@ -27,6 +27,7 @@ from pulltoy_ros.core.compiled import compile_kernels
 from pulltoy_ros.core.errors import ConfigError, PulltoyError, QTableError
 from pulltoy_ros.core.robots import DEFAULT_ROBOT, robot_config, ROBOTS
 from pulltoy_ros.core.world import UNBOUNDED_FIELDS, WorldConfig
+from pulltoy_ros.msgs import cdr_kernels
 from pulltoy_ros.nodes import rclpy_workarounds as workarounds
 from pulltoy_ros.nodes.params_files import params_files, unknown_overrides, warn_unapplied_files
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
@@ -88,7 +89,7 @@ def run(node_factories: Sequence[Callable[[], Node]], args: list[str] | None = N
         return 2
     # Compile (or load from the disk cache) the core's kernels before any node exists on
     # the graph, so that no lockstep step ever waits for a compilation.
-    compile_kernels(logger.info)
+    compile_kernels(logger.info, also=(cdr_kernels.call_every_kernel,))
     executor = EventsExecutor()
     nodes: list[Node] = []
     code = 0

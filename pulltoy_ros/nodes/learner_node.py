@@ -47,6 +47,7 @@ from pulltoy_ros.core.errors import ConfigError, QTableError
 from pulltoy_ros.core.qtable import load_table
 from pulltoy_ros.core.world import WorldConfig
 from pulltoy_ros.msgs import cdr
+from pulltoy_ros.msgs.cdr_kernels import OdometryPairDecoder
 from pulltoy_ros.msgs.convert import cdr_to_state, FIELD_FRAME, reset_stamp
 from pulltoy_ros.msgs.errors import MessageError
 from pulltoy_ros.nodes.base import (
@@ -151,8 +152,7 @@ class LearnerNode(ParameterNode):
 
     def __init__(self, **kwargs):
         super().__init__('learner_node', **kwargs)
-        self.world = world_config(self.values)
-        self.bounds = state_bounds(self.world)
+        self._configure_world()
         self.agent = self._make_agent()
         self.loop = LearnerLoop()
         self.angle_pub = HeldPublisher(self, Float64, 'pulltoy/angle')
@@ -182,6 +182,11 @@ class LearnerNode(ParameterNode):
         if mode is Mode.EVAL:
             raise ConfigError(f'mode eval needs an existing table file, got {path!r}')
         return Agent(args, self.world, mode=mode)
+
+    def _configure_world(self) -> None:
+        self.world = world_config(self.values)
+        self.bounds = state_bounds(self.world)
+        self.decoder = OdometryPairDecoder(self.world.wheel_separation, self.bounds)
 
     # -- inputs -----------------------------------------------------------------------
 
@@ -263,6 +268,9 @@ class LearnerNode(ParameterNode):
 
     def _state(self, robot: bytes, ball: bytes) -> np.ndarray:
         """Return the state of an odometry pair; ValueError if it cannot come from the sim."""
+        state = self.decoder.state(robot, ball)  # one compiled call for the sim's own pair
+        if state is not None:
+            return state
         reason = frame_reason(robot, 'robot/odom') or frame_reason(ball, 'ball/odom')
         if reason:
             raise ValueError(reason)
@@ -385,8 +393,7 @@ class LearnerNode(ParameterNode):
             if Path(self.values['table']).is_file():  # resume from it, as at start-up
                 self.agent = self._make_agent()
             return
-        self.world = world_config(self.values)
-        self.bounds = state_bounds(self.world)
+        self._configure_world()
         mode = Mode(self.values['mode'])
         try:  # same problem shape: keep what was learned
             args = LearnerArgs.from_mapping(self.values)

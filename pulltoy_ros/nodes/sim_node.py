@@ -32,7 +32,8 @@ from pulltoy_ros.core.control import require_finite, twist_to_wheels
 from pulltoy_ros.core.errors import ConfigError
 from pulltoy_ros.core.world import Placement, Scenario, World
 from pulltoy_ros.msgs import cdr
-from pulltoy_ros.msgs.convert import goal_pose, reset_message, state_to_cdr, time_msg
+from pulltoy_ros.msgs.cdr_kernels import OdometryPairEncoder
+from pulltoy_ros.msgs.convert import goal_pose, reset_message, time_msg
 from pulltoy_ros.msgs.errors import MessageError
 from pulltoy_ros.nodes.base import (
     LATCHED_QOS, length, ListenedPublisher, main_of, non_negative_finite, one_of, Param,
@@ -98,6 +99,7 @@ class SimNode(ParameterNode):
         self.loop = SimLoop(paused=self.values['start_paused'])
         self._start_episode()
         self.markers = field_markers(self.world.config)
+        self.encoder = OdometryPairEncoder()
         self.robot_pub = self.create_publisher(Odometry, 'robot/odom', STREAM_QOS)
         self.ball_pub = self.create_publisher(Odometry, 'ball/odom', STREAM_QOS)
         self.goal_pub = self.create_publisher(PoseStamped, 'goal/pose',
@@ -128,9 +130,10 @@ class SimNode(ParameterNode):
         self.publish_state()
 
     def publish_state(self) -> None:
-        # Serialized by hand (msgs.cdr): rclpy message objects cost more than the step.
+        # Serialized by one compiled call: rclpy message objects cost more than the step.
         loop = self.loop
-        robot, ball = state_to_cdr(self.world.state[:, 0], self.world.config, loop.sim_ns)
+        robot, ball = self.encoder.encode(self.world.state[:, 0], loop.sim_ns,
+                                          self.world.config.wheel_separation)
         # Unheard topics are skipped: rclpy would serialize them for nobody. The clock goes
         # first: whatever answers the state (the learner, the end of a run) comes after it.
         if self.values['publish_clock'] and self.clock_pub.listeners:

@@ -30,6 +30,7 @@ import time
 from typing import Any, Callable, Iterator, Sequence
 
 from pulltoy_ros.core.compiled import compile_kernels
+from pulltoy_ros.msgs import cdr_kernels
 from pulltoy_ros.nodes.recorder_node import DRAIN_LIMIT
 import rclpy
 from rclpy.context import Context
@@ -416,10 +417,10 @@ class NodeGraph:
     # -- lifecycle ----------------------------------------------------------------------
 
     def __enter__(self) -> NodeGraph:
-        # Compile the core's kernels (or load numba's cache) here, once, before any node
-        # process starts: on a clean clone or after a change of kernels.py each node would
+        # Compile the kernels (or load numba's cache) here, once, before any node process
+        # starts: on a clean clone or after a change of their source each node would
         # otherwise compile them itself, all at once, inside its start-up wait.
-        compile_kernels()
+        compile_kernels(also=(cdr_kernels.call_every_kernel,))
         remove_orphaned_ports(self.domain_id)  # left by killed processes of earlier runs
         self._env_guard = environment_applied(self.env)
         self._env_guard.__enter__()

@@ -1,0 +1,189 @@
+"""
+The lockstep's every-step odometry as compiled calls: a state to the two messages and back.
+
+The sim's pair (its own frame ids, so every field sits at a fixed offset:
+:class:`~pulltoy_ros.msgs.cdr.OdometryLayout`) is written by :func:`state_pair_odometry`
+(:class:`OdometryPairEncoder`, the sim node's every step) and read, with the finiteness
+and plausibility checks, by :func:`odometry_pair_state` (:class:`OdometryPairDecoder`, the
+learner node's). Both give what :func:`~pulltoy_ros.msgs.convert.state_to_cdr` and
+:func:`~pulltoy_ros.msgs.convert.cdr_to_state` give, bit for bit (``test_cdr_kernels``);
+the decoder leaves any other layout and every bad value to ``cdr_to_state``, which names
+what is wrong. In the running graph a node's Python costs several times its loop time
+(cold caches after each wake-up): one call touching a few hundred bytes replaces a dozen
+touching Python objects.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from pulltoy_ros.core import kernels
+from pulltoy_ros.core.world import (
+    BALL_VX, BALL_VY, BALL_X, BALL_Y, ROBOT_X, ROBOT_Y, ROBOT_YAW, STATE_SIZE, V_LEFT,
+    V_RIGHT, WorldConfig)
+from pulltoy_ros.msgs import cdr
+from pulltoy_ros.msgs.convert import BALL_ODOMETRY, odometry_fields, ROBOT_ODOMETRY
+from pulltoy_ros.msgs.errors import MessageError
+
+DECODED = 0    # the column holds the pair's state
+OTHER = 1      # not the sim's layout (or cut short): decode it the general way
+UNUSABLE = 2   # NaN/inf, or beyond the bounds: the general way says which
+MAX_STAMP_NS = 2**31 * 1_000_000_000  # builtin_interfaces/Time: int32 seconds
+
+# Byte offsets of the Odometry fields, from the pose (cdr.ODOMETRY_FIELDS).
+_X, _Y, _QX, _QY, _QZ, _QW, _VX, _VY, _WZ = (offset for _, offset in cdr.ODOMETRY_FIELDS)
+
+
+@numba.njit(inline='always', **kernels.NUMBA_OPTIONS)
+def _double(data, at, bits):
+    """Return the little-endian float64 at byte ``at`` of ``data`` (``bits``: uint64 scratch)."""
+    value = np.uint64(0)
+    for i in range(7, -1, -1):
+        value = (value << np.uint64(8)) | np.uint64(data[at + i])
+    bits[0] = value
+    return bits.view(np.float64)[0]
+
+
+@numba.njit(inline='always', **kernels.NUMBA_OPTIONS)
+def _put_word(buffer, at, word):
+    """Write the uint64 ``word`` little-endian at byte ``at`` of ``buffer``."""
+    for i in range(8):
+        buffer[at + i] = np.uint8((word >> np.uint64(8 * i)) & np.uint64(0xFF))
+
+
+@numba.njit(inline='always', **kernels.NUMBA_OPTIONS)
+def _put_double(buffer, at, value, bits):
+    """Write ``value`` little-endian at byte ``at`` of ``buffer`` (``bits``: uint64 scratch)."""
+    bits.view(np.float64)[0] = value
+    _put_word(buffer, at, bits[0])
+
+
+@numba.njit(inline='always', **kernels.NUMBA_OPTIONS)
+def _in_layout(data, frames, pose_at):
+    if len(data) < pose_at + cdr.ODOMETRY_POSE_TWIST or data[1] != cdr.CDR_LE:
+        return False
+    for i in range(frames.size):  # -1: a padding byte, any value
+        if frames[i] >= 0 and data[cdr.ENCAPSULATION + cdr.HEADER_FRAME_ID + i] != frames[i]:
+            return False
+    return True
+
+
+@kernels.kernel
+def odometry_pair_state(robot, ball, robot_frames, ball_frames, pose_at, wheel_separation,
+                        bounds, column, bits):
+    """
+    Decode the sim's robot and ball Odometry (``bytes``) into ``column`` (9, 1).
+
+    ``*_frames``: the bytes between stamp and pose of each layout (int arrays, -1 for
+    padding), both with the pose at ``pose_at``. Returns DECODED, OTHER or UNUSABLE (the
+    column is then undefined).
+    """
+    if not (_in_layout(robot, robot_frames, pose_at) and _in_layout(ball, ball_frames, pose_at)):
+        return OTHER
+    linear = _double(robot, pose_at + _VX, bits)
+    half_turn = _double(robot, pose_at + _WZ, bits) * wheel_separation / 2.0
+    column[ROBOT_X, 0] = _double(robot, pose_at + _X, bits)
+    column[ROBOT_Y, 0] = _double(robot, pose_at + _Y, bits)
+    column[ROBOT_YAW, 0] = kernels.quaternion_yaw(
+        _double(robot, pose_at + _QX, bits), _double(robot, pose_at + _QY, bits),
+        _double(robot, pose_at + _QZ, bits), _double(robot, pose_at + _QW, bits))
+    column[V_RIGHT, 0] = linear + half_turn
+    column[V_LEFT, 0] = linear - half_turn
+    column[BALL_X, 0] = _double(ball, pose_at + _X, bits)
+    column[BALL_Y, 0] = _double(ball, pose_at + _Y, bits)
+    column[BALL_VX, 0] = _double(ball, pose_at + _VX, bits)
+    column[BALL_VY, 0] = _double(ball, pose_at + _VY, bits)
+    for i in range(STATE_SIZE):
+        if not (math.isfinite(column[i, 0]) and abs(column[i, 0]) <= bounds[i]):
+            return UNUSABLE
+    return DECODED
+
+
+@kernels.kernel
+def state_pair_odometry(state, robot, ball, pose_at, sec, nanosec, wheel_separation, bits):
+    """
+    Write one world's ``state`` (9,) and stamp into the serialized ``robot`` and ``ball``.
+
+    The buffers hold the layouts' messages already (frame ids, zeros, the ball's unit
+    orientation): the stamp and the changing fields are all that is written.
+    """
+    stamp = np.uint64(sec) | (np.uint64(nanosec) << np.uint64(32))  # int32 sec, uint32 nanosec
+    _put_word(robot, cdr.ENCAPSULATION, stamp)
+    _put_word(ball, cdr.ENCAPSULATION, stamp)
+    v_right, v_left = state[V_RIGHT], state[V_LEFT]
+    half = 0.5 * state[ROBOT_YAW]
+    _put_double(robot, pose_at + _X, state[ROBOT_X], bits)
+    _put_double(robot, pose_at + _Y, state[ROBOT_Y], bits)
+    _put_double(robot, pose_at + _QZ, math.sin(half), bits)
+    _put_double(robot, pose_at + _QW, math.cos(half), bits)
+    _put_double(robot, pose_at + _VX, (v_right + v_left) / 2.0, bits)
+    _put_double(robot, pose_at + _WZ, (v_right - v_left) / wheel_separation, bits)
+    _put_double(ball, pose_at + _X, state[BALL_X], bits)
+    _put_double(ball, pose_at + _Y, state[BALL_Y], bits)
+    _put_double(ball, pose_at + _VX, state[BALL_VX], bits)
+    _put_double(ball, pose_at + _VY, state[BALL_VY], bits)
+
+
+class OdometryPairEncoder:
+    """
+    :func:`~pulltoy_ros.msgs.convert.state_to_cdr` as one compiled call, for the sim's step.
+
+    :meth:`encode` gives the same bytes (``test_cdr_kernels``) at a fraction of the cost.
+    """
+
+    def __init__(self):
+        # The fields no state changes (orientations, z, covariances) as state_to_cdr sets them.
+        at_rest = odometry_fields(np.zeros(STATE_SIZE), WorldConfig())
+        self.buffers = tuple(np.frombuffer(layout.encode(0, *fields), dtype=np.uint8).copy()
+                             for layout, fields in zip((ROBOT_ODOMETRY, BALL_ODOMETRY), at_rest))
+        self.pose_at = ROBOT_ODOMETRY.pose_at
+        self.bits = np.zeros(1, dtype=np.uint64)
+
+    def encode(self, state: np.ndarray, stamp_ns: int,
+               wheel_separation: float) -> tuple[bytes, bytes]:
+        """Return the robot's and the ball's serialized Odometry of one world's (9,) state."""
+        if not 0 <= stamp_ns < MAX_STAMP_NS:
+            raise MessageError(f'stamp {stamp_ns} ns does not fit a builtin_interfaces/Time')
+        robot, ball = self.buffers
+        state_pair_odometry(state, robot, ball, self.pose_at, stamp_ns // 1_000_000_000,
+                            stamp_ns % 1_000_000_000, wheel_separation, self.bits)
+        return robot.tobytes(), ball.tobytes()
+
+
+class OdometryPairDecoder:
+    """
+    :func:`odometry_pair_state` for the sim's robot and ball layouts, with its buffers.
+
+    :meth:`state` returns the (9, 1) column it owns (overwritten by the next call), or
+    None where the general path must decode (another layout) or explain (bad values).
+    """
+
+    def __init__(self, wheel_separation: float, bounds, robot: cdr.OdometryLayout = ROBOT_ODOMETRY,
+                 ball: cdr.OdometryLayout = BALL_ODOMETRY):
+        if robot.pose_at != ball.pose_at:
+            raise ValueError('the robot and ball layouts must put the pose at the same offset')
+        self.frames = tuple(np.where(np.frombuffer(layout.significant, dtype=np.uint8) > 0,
+                                     np.frombuffer(layout.frames, dtype=np.uint8).astype(np.int16),
+                                     -1)
+                            for layout in (robot, ball))
+        self.pose_at = robot.pose_at
+        self.wheel_separation = float(wheel_separation)
+        self.bounds = np.array(bounds, dtype=float)
+        self.column = np.zeros((STATE_SIZE, 1))
+        self.bits = np.zeros(1, dtype=np.uint64)
+
+    def state(self, robot: bytes, ball: bytes) -> np.ndarray | None:
+        """Return the pair's state column, or None (see the class docstring)."""
+        code = odometry_pair_state(robot, ball, *self.frames, self.pose_at,
+                                   self.wheel_separation, self.bounds, self.column, self.bits)
+        return self.column if code == DECODED else None
+
+
+def call_every_kernel() -> None:
+    """Compile (or load) this module's kernels on inputs of the run-time types."""
+    OdometryPairEncoder().encode(np.zeros((STATE_SIZE, 1))[:, 0], 0, 0.1)
+    data = ROBOT_ODOMETRY.encode(0, *[0.0] * len(cdr.ODOMETRY_FIELDS))
+    OdometryPairDecoder(0.1, np.ones(STATE_SIZE), ROBOT_ODOMETRY, ROBOT_ODOMETRY).state(data, data)
