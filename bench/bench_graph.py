@@ -228,15 +228,21 @@ def profile_chain(repeats: int = 2000) -> list[tuple[str, float]]:
     from pulltoy_ros.core.args import LearnerArgs
     from pulltoy_ros.core.control import angle_to_twist, twist_to_wheels
     from pulltoy_ros.core.world import World, WorldConfig
-    from pulltoy_ros.msgs import cdr
+    from pulltoy_ros.core.compiled import compile_kernels
+    from pulltoy_ros.msgs import cdr, cdr_kernels
+    from pulltoy_ros.msgs.cdr_kernels import OdometryPairDecoder, OdometryPairEncoder
     from pulltoy_ros.msgs.convert import cdr_to_state, state_to_cdr
+    from pulltoy_ros.nodes.learner_node import state_bounds
 
+    compile_kernels(also=(cdr_kernels.call_every_kernel,))  # a cache load is not a step
     config = WorldConfig()
     world = World(config)
     world.reset(np.random.default_rng(0))
     agent = Agent(LearnerArgs(task='ball'), config)
     raw = state_to_cdr(world.state[:, 0], config, 0)
     state = cdr_to_state(*raw, config)
+    encoder = OdometryPairEncoder()
+    decoder = OdometryPairDecoder(config.wheel_separation, state_bounds(config))
     angle = cdr.encode_float64(0.3)
     twist = cdr.encode_twist(0.3, 1.0)
 
@@ -250,9 +256,12 @@ def profile_chain(repeats: int = 2000) -> list[tuple[str, float]]:
         ('sim: decode_twist', timed(lambda: cdr.decode_twist(twist))),
         ('sim: twist_to_wheels', timed(lambda: twist_to_wheels(0.3, 1.0, 0.075))),
         ('sim: World(N=1).step', timed(lambda: world.step(0.5, 0.4))),
-        ('sim: state_to_cdr (2 msgs)', timed(lambda: state_to_cdr(
+        ('sim: OdometryPairEncoder.encode', timed(lambda: encoder.encode(
+            world.state[:, 0], 0, config.wheel_separation))),
+        ('  (state_to_cdr, the general path)', timed(lambda: state_to_cdr(
             world.state[:, 0], config, 0))),
-        ('learner: cdr_to_state', timed(lambda: cdr_to_state(*raw, config))),
+        ('learner: OdometryPairDecoder.state', timed(lambda: decoder.state(*raw))),
+        ('  (cdr_to_state, the general path)', timed(lambda: cdr_to_state(*raw, config))),
         ('learner: Agent.step', timed(lambda: agent.step(state))),
         ('learner: encode_float64', timed(lambda: cdr.encode_float64(0.3))),
         ('pulltoy: decode_float64', timed(lambda: cdr.decode_float64(angle))),
