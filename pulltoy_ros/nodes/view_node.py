@@ -7,12 +7,14 @@ scene on the Foxglove schemas (``view/scene``, ``view/tf``) and ``view/stats``; 
 :mod:`pulltoy_ros.view`. The server's ``Time`` is the graph's sim time, read from the
 ``robot/odom`` stamps, so in lockstep the view follows sim time as fast as it runs.
 
-The graph is never made to wait for the view:
+The graph is never made to wait for the view (but by ``pulltoy graph --view-wait``, whose
+sim sends its first state once the view's odometry readers are matched):
 
 - a topic is subscribed only while a client listens to it (or to the scene, which needs
-  the odometry, the angle and the episodes), so with no client connected the node takes
-  nothing from the graph; the sim's ``/clock`` and ``field/markers``, which it sends only
-  while someone listens, stay off unless a client asks for them;
+  the odometry, the angle and the episodes; the odometry while any client listens), so
+  with no client connected the node takes nothing from the graph; the sim's ``/clock``
+  and ``field/markers``, which it sends only while someone listens, stay off unless a
+  client asks for them;
 - the streams are subscribed best effort (a slow view is never a reliable reader the sim
   has to serve), latched goals and ``learner/episode`` reliably;
 - the callbacks only append to a bounded queue (oldest dropped and counted); one thread

@@ -224,10 +224,12 @@ def run_graph(options: GraphOptions) -> GraphResult:
     tmp = None if options.workdir else tempfile.TemporaryDirectory(prefix='pulltoy_graph_')
     workdir = Path(options.workdir or tmp.name)
     workdir.mkdir(parents=True, exist_ok=True)
-    # The sim starts paused so that the probe matches first (see _drive); with a recorder,
-    # it sends its first state only once the recorder hears it too.
+    # The sim starts paused so that the probe matches first (see _drive); with a recorder
+    # (or a view the run waits for), it sends its first state only once that reader is
+    # matched too: the probe seeing the reader does not mean the sim's writer has matched
+    # it, and a short run can be over before it does.
     sim = {**options.overrides.get('sim_node', {}), 'start_paused': True,
-           'lockstep_subscribers': 2 if options.record else 1}
+           'lockstep_subscribers': 1 + options.record + options.view_wait}
     paused = dataclasses.replace(options, overrides={**options.overrides, 'sim_node': sim})
     params = write_params_file(paused, workdir / 'params.yaml')
     lease = None

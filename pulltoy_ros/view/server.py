@@ -219,7 +219,9 @@ class ViewStream:
         """
         Graph topics some client listens to, with what the scene needs when it is watched.
 
-        ``robot/odom`` is wanted whenever anything is: its stamps are the view's clock.
+        The odometry is wanted whenever anything is: the robot's stamps are the view's
+        clock, and a view that listens to both counts as a reader of the sim's state
+        (``--view-wait`` makes the sim's first state wait for it, as for a recorder).
         """
         with self._lock:
             watched = {cid for cid, count in self._subscribers.items() if count}
@@ -232,7 +234,7 @@ class ViewStream:
             if channel.id() in watched:
                 topics.update(sources)
         if watched:
-            topics.add(roles.robot)
+            topics.update((roles.robot, roles.ball))
         topics.discard('')
         return topics
 
@@ -382,6 +384,7 @@ class QueuedStream:
             self.stream.tick()
         while queue:  # what came before close()
             handle(*queue.popleft())
+        self.stream.tick(force=True)  # and the scene of its last states
 
     def close(self) -> None:
         """Stop the thread after what is queued has been forwarded."""
