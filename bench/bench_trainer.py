@@ -6,8 +6,10 @@ over repeats of:
 
 - trainer robot-steps/s (every world-step, the Q update and autoreset included; the
   initial table and the greedy evaluations excluded) at N = 64, 4096, 65536, next to a
-  bare numpy baseline timed in the same run at the same N (one unicycle kinematic step
-  plus one naive fancy-index Q update: the least any tabular trainer must do), as a ratio;
+  bare numpy baseline at the same N (one unicycle kinematic step plus one naive
+  fancy-index Q update: the least any tabular trainer must do), as the median of the
+  ratios of interleaved pairs (baseline, trainer), each timed run lasting about a second:
+  shorter runs moved the ratio by 30 % between runs here;
 - wall time (initial table + training, evaluations excluded) and episodes until the
   greedy policy reaches >= 95 % success on the fixed evaluation starts, Pulltoy-seeded vs
   zero init, for the uneven and even action sets (seeds 1..repeats).
@@ -27,14 +29,17 @@ import numpy as np
 from pulltoy_ros.core.args import LearnerArgs
 from pulltoy_ros.core.trainer import train
 
-BATCHES = {64: 3000, 4096: 40000, 65536: 131072}  # N -> episodes of one timed run
+# N -> episodes of one timed trainer run; the baseline times BASELINE_ROBOT_STEPS
+BATCHES = {64: 30000, 4096: 200000, 65536: 262144}
+BASELINE_ROBOT_STEPS = 6_000_000
 TARGET_STEPS_PER_SECOND = 3e6
 TARGET_SUCCESS = 0.95
 TARGET_WALL = 5.0
 
 
-def baseline_steps_per_second(n: int, steps: int = 300) -> float:
+def baseline_steps_per_second(n: int, steps: int | None = None) -> float:
     """Bare numpy: one kinematic step and one Q update (naive fancy indexing) per period."""
+    steps = steps or max(300, BASELINE_ROBOT_STEPS // n)
     rng = np.random.default_rng(0)
     x, y, yaw = rng.random((3, n))
     linear, angular = rng.random((2, n))
@@ -81,14 +86,18 @@ def main() -> None:
     parser.add_argument('--repeats', type=int, default=3)
     parser.add_argument('--quick', action='store_true', help='N = 4096 only, fewer episodes')
     args = parser.parse_args()
-    batches = {4096: 20000} if args.quick else BATCHES
-    print('trainer robot-steps/s (ball, uneven), median of', args.repeats, 'runs')
-    print(f"{'N':>6}  {'trainer':>10}  {'bare numpy':>10}  ratio")
+    batches = {4096: BATCHES[4096] // 2} if args.quick else BATCHES
+    print('trainer robot-steps/s (ball, uneven), medians of', args.repeats,
+          'interleaved pairs (bare, trainer)')
+    print(f"{'N':>6}  {'trainer':>10}  {'bare numpy':>10}  ratio  (per pair)")
     for n, episodes in batches.items():
-        trainer = statistics.median(trainer_steps_per_second(n, episodes, seed)
-                                    for seed in range(1, args.repeats + 1))
-        bare = statistics.median(baseline_steps_per_second(n) for _ in range(args.repeats))
-        print(f'{n:6d}  {trainer / 1e6:8.2f} M  {bare / 1e6:8.2f} M  {trainer / bare:5.2f}')
+        pairs = [(baseline_steps_per_second(n), trainer_steps_per_second(n, episodes, seed))
+                 for seed in range(1, args.repeats + 1)]
+        ratios = [t / b for b, t in pairs]
+        trainer = statistics.median(t for _, t in pairs)
+        bare = statistics.median(b for b, _ in pairs)
+        print(f'{n:6d}  {trainer / 1e6:8.2f} M  {bare / 1e6:8.2f} M  '
+              f'{statistics.median(ratios):5.2f}  ({", ".join(f"{r:.2f}" for r in ratios)})')
         if n == 4096:
             verdict = 'met' if trainer >= TARGET_STEPS_PER_SECOND else 'NOT met'
             print(f'target {TARGET_STEPS_PER_SECOND / 1e6:g} M robot-steps/s at N = 4096: '
