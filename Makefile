@@ -14,7 +14,7 @@ $(STAMP): requirements/ros-wheels.txt requirements/base.txt requirements/test.tx
 	$(VENV)/bin/pip install -q -r requirements/ros-wheels.txt -r requirements/base.txt \
 		-r requirements/test.txt -r requirements/bench.txt
 	$(VENV)/bin/pip install -q --no-deps -e .
-	$(VENV)/bin/python -c 'from pulltoy_ros.core.compiled import compile_kernels; from pulltoy_ros.msgs import cdr_kernels; compile_kernels(also=(cdr_kernels.call_every_kernel,))'
+	$(VENV)/bin/python -c 'from pulltoy_ros.msgs.cdr_kernels import compile_all_kernels; compile_all_kernels()'
 	touch $(STAMP)
 
 main: $(STAMP)

@@ -228,13 +228,13 @@ def profile_chain(repeats: int = 2000) -> list[tuple[str, float]]:
     from pulltoy_ros.core.args import LearnerArgs
     from pulltoy_ros.core.control import angle_to_twist, twist_to_wheels
     from pulltoy_ros.core.world import World, WorldConfig
-    from pulltoy_ros.core.compiled import compile_kernels
-    from pulltoy_ros.msgs import cdr, cdr_kernels
-    from pulltoy_ros.msgs.cdr_kernels import OdometryPairDecoder, OdometryPairEncoder
+    from pulltoy_ros.msgs import cdr
+    from pulltoy_ros.msgs.cdr_kernels import (
+        compile_all_kernels, OdometryPairDecoder, OdometryPairEncoder)
     from pulltoy_ros.msgs.convert import cdr_to_state, state_to_cdr
     from pulltoy_ros.nodes.learner_node import state_bounds
 
-    compile_kernels(also=(cdr_kernels.call_every_kernel,))  # a cache load is not a step
+    compile_all_kernels()  # a cache load is not a step
     config = WorldConfig()
     world = World(config)
     world.reset(np.random.default_rng(0))

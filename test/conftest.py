@@ -15,8 +15,7 @@ imports rclpy exits (rcl exits with 102, naming it) before it could create a par
 
 from __future__ import annotations
 
-from pulltoy_ros.core.compiled import compile_kernels
-from pulltoy_ros.msgs import cdr_kernels
+from pulltoy_ros.msgs.cdr_kernels import compile_all_kernels
 import pytest
 from rclpy.context import Context
 
@@ -25,7 +24,7 @@ NO_DDS_RMW = 'rmw_none_test_not_marked_ros'
 
 def pytest_sessionstart(session):
     """Compile (or load from numba's disk cache) the kernels before the first test."""
-    compile_kernels(also=(cdr_kernels.call_every_kernel,))
+    compile_all_kernels()
 
 
 @pytest.fixture(autouse=True)

@@ -8,7 +8,8 @@ small inputs of the run-time types: it compiles the lot after a change (about a 
 an idle machine, and says so, with the time) and otherwise loads it in a fraction of a
 second. The nodes call it before they create themselves on the graph, the test session
 before its first test, the set-up (``make``) once after installing; the nodes' own kernels
-(:mod:`pulltoy_ros.msgs.cdr_kernels`, above the core) come in through its ``also``.
+(:mod:`pulltoy_ros.msgs.cdr_kernels`, above the core) come in through its ``also``, which
+``cdr_kernels.compile_all_kernels`` passes for them.
 """
 
 from __future__ import annotations

@@ -16,11 +16,13 @@ touching Python objects.
 from __future__ import annotations
 
 import math
+from typing import Callable
 
 import numba
 import numpy as np
 
 from pulltoy_ros.core import kernels
+from pulltoy_ros.core.compiled import compile_kernels
 from pulltoy_ros.core.world import (
     BALL_VX, BALL_VY, BALL_X, BALL_Y, ROBOT_X, ROBOT_Y, ROBOT_YAW, STATE_SIZE, V_LEFT,
     V_RIGHT, WorldConfig)
@@ -180,6 +182,11 @@ class OdometryPairDecoder:
         code = odometry_pair_state(robot, ball, *self.frames, self.pose_at,
                                    self.wheel_separation, self.bounds, self.column, self.bits)
         return self.column if code == DECODED else None
+
+
+def compile_all_kernels(log: Callable[[str], None] | None = None) -> float:
+    """:func:`~pulltoy_ros.core.compiled.compile_kernels` of the core's kernels and these."""
+    return compile_kernels(log, also=(call_every_kernel,))
 
 
 def call_every_kernel() -> None:

@@ -23,11 +23,10 @@ import signal
 import sys
 from typing import Any, Callable, Iterable, Sequence
 
-from pulltoy_ros.core.compiled import compile_kernels
 from pulltoy_ros.core.errors import ConfigError, PulltoyError, QTableError
 from pulltoy_ros.core.robots import DEFAULT_ROBOT, robot_config, ROBOTS
 from pulltoy_ros.core.world import UNBOUNDED_FIELDS, WorldConfig
-from pulltoy_ros.msgs import cdr_kernels
+from pulltoy_ros.msgs.cdr_kernels import compile_all_kernels
 from pulltoy_ros.nodes import rclpy_workarounds as workarounds
 from pulltoy_ros.nodes.params_files import params_files, unknown_overrides, warn_unapplied_files
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
@@ -87,9 +86,9 @@ def run(node_factories: Sequence[Callable[[], Node]], args: list[str] | None = N
     except rclpy_implementation.RCLError as error:
         logger.error(f'refused to start: {error}')
         return 2
-    # Compile (or load from the disk cache) the core's kernels before any node exists on
+    # Compile (or load from the disk cache) every kernel before any node exists on
     # the graph, so that no lockstep step ever waits for a compilation.
-    compile_kernels(logger.info, also=(cdr_kernels.call_every_kernel,))
+    compile_all_kernels(logger.info)
     executor = EventsExecutor()
     nodes: list[Node] = []
     code = 0

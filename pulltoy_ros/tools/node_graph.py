@@ -29,8 +29,7 @@ import tempfile
 import time
 from typing import Any, Callable, Iterator, Sequence
 
-from pulltoy_ros.core.compiled import compile_kernels
-from pulltoy_ros.msgs import cdr_kernels
+from pulltoy_ros.msgs.cdr_kernels import compile_all_kernels
 from pulltoy_ros.nodes.recorder_node import DRAIN_LIMIT
 import rclpy
 from rclpy.context import Context
@@ -420,7 +419,7 @@ class NodeGraph:
         # Compile the kernels (or load numba's cache) here, once, before any node process
         # starts: on a clean clone or after a change of their source each node would
         # otherwise compile them itself, all at once, inside its start-up wait.
-        compile_kernels(also=(cdr_kernels.call_every_kernel,))
+        compile_all_kernels()
         remove_orphaned_ports(self.domain_id)  # left by killed processes of earlier runs
         self._env_guard = environment_applied(self.env)
         self._env_guard.__enter__()
