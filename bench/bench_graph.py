@@ -230,7 +230,7 @@ def profile_chain(repeats: int = 2000) -> list[tuple[str, float]]:
     from pulltoy_ros.core.world import World, WorldConfig
     from pulltoy_ros.msgs import cdr
     from pulltoy_ros.msgs.cdr_kernels import (
-        compile_all_kernels, OdometryPairDecoder, OdometryPairEncoder)
+        AngleTwister, compile_all_kernels, OdometryPairDecoder, OdometryPairEncoder)
     from pulltoy_ros.msgs.convert import cdr_to_state, state_to_cdr
     from pulltoy_ros.nodes.learner_node import state_bounds
 
@@ -243,8 +243,10 @@ def profile_chain(repeats: int = 2000) -> list[tuple[str, float]]:
     state = cdr_to_state(*raw, config)
     encoder = OdometryPairEncoder()
     decoder = OdometryPairDecoder(config.wheel_separation, state_bounds(config))
+    twister = AngleTwister()
     angle = cdr.encode_float64(0.3)
     twist = cdr.encode_twist(0.3, 1.0)
+    law = (False, 1.0, 1.0, config.wheel_separation, config.max_wheel_speed)
 
     def timed(function) -> float:
         start = time.perf_counter()
@@ -252,22 +254,27 @@ def profile_chain(repeats: int = 2000) -> list[tuple[str, float]]:
             function()
         return (time.perf_counter() - start) / repeats * 1e6
 
+    # Each node's every-step call (what it runs for a usable message), then the general
+    # path's pieces it replaces, indented.
     return [
-        ('sim: decode_twist', timed(lambda: cdr.decode_twist(twist))),
-        ('sim: twist_to_wheels', timed(lambda: twist_to_wheels(0.3, 1.0, 0.075))),
-        ('sim: World(N=1).step', timed(lambda: world.step(0.5, 0.4))),
-        ('sim: OdometryPairEncoder.encode', timed(lambda: encoder.encode(
+        ('sim: OdometryPairEncoder.step', timed(lambda: encoder.step(twist, world, 0))),
+        ('  decode_twist', timed(lambda: cdr.decode_twist(twist))),
+        ('  twist_to_wheels', timed(lambda: twist_to_wheels(0.3, 1.0, 0.075))),
+        ('  World(N=1).step', timed(lambda: world.step(0.5, 0.4))),
+        ('  OdometryPairEncoder.encode', timed(lambda: encoder.encode(
             world.state[:, 0], 0, config.wheel_separation))),
         ('  (state_to_cdr, the general path)', timed(lambda: state_to_cdr(
             world.state[:, 0], config, 0))),
-        ('learner: OdometryPairDecoder.state', timed(lambda: decoder.state(*raw))),
+        ('learner: OdometryPairDecoder.step', timed(lambda: decoder.step(*raw, agent))),
+        ('  OdometryPairDecoder.state', timed(lambda: decoder.state(*raw))),
         ('  (cdr_to_state, the general path)', timed(lambda: cdr_to_state(*raw, config))),
-        ('learner: Agent.step', timed(lambda: agent.step(state))),
+        ('  Agent.step', timed(lambda: agent.step(state))),
         ('learner: encode_float64', timed(lambda: cdr.encode_float64(0.3))),
-        ('pulltoy: decode_float64', timed(lambda: cdr.decode_float64(angle))),
-        ('pulltoy: angle_to_twist', timed(lambda: angle_to_twist(
+        ('pulltoy: AngleTwister.twist_of', timed(lambda: twister.twist_of(angle, *law))),
+        ('  decode_float64', timed(lambda: cdr.decode_float64(angle))),
+        ('  angle_to_twist', timed(lambda: angle_to_twist(
             0.3, 'pulltoy', 1.0, 1.0, 0.075, 1.2))),
-        ('pulltoy: encode_twist', timed(lambda: cdr.encode_twist(0.3, 1.0))),
+        ('  encode_twist', timed(lambda: cdr.encode_twist(0.3, 1.0))),
     ]
 
 

@@ -35,7 +35,7 @@ import numpy as np
 
 from pulltoy_ros.core import kernels
 from pulltoy_ros.core.errors import parse_choice
-from pulltoy_ros.core.geometry import wrap_angle, wrap_float
+from pulltoy_ros.core.geometry import wrap_angle
 
 
 class ActionKind(enum.StrEnum):
@@ -79,7 +79,10 @@ class ActionSet:
     @functools.cached_property
     def table(self) -> np.ndarray:
         """
-        Return the (A, 3) rows the kernels map actions by: reference, cos and sin of offset.
+        Return the (A, 5) rows the kernels map actions by (columns kernels.A_*).
+
+        Columns: the reference, the cos and sin of the offset, the switch distance and
+        the offset itself.
 
         The reference (kernels.REFERENCE_*) is the ball bearing for ``uneven``, the
         heading for ``even`` and ``fine``; a new action set (e.g. offsets from the goal
@@ -96,6 +99,7 @@ class ActionSet:
         directions = np.empty((2, self.size))
         kernels.unit_vectors(np.ascontiguousarray(self.offsets, dtype=float), directions)
         rows[:, kernels.A_COS], rows[:, kernels.A_SIN] = directions
+        rows[:, kernels.A_OFFSET] = self.offsets
         return rows
 
     def references(self, obs) -> np.ndarray | float:
@@ -103,10 +107,7 @@ class ActionSet:
         if not self.relative_to_ball:
             return 0.0
         if self.switch > 0:
-            near = obs.ball_distance < self.switch
-            if isinstance(near, bool):  # one world's floats: numpy's where costs 4 us on them
-                return obs.goal_angle if near else obs.ball_angle
-            return np.where(near, obs.goal_angle, obs.ball_angle)
+            return np.where(obs.ball_distance < self.switch, obs.goal_angle, obs.ball_angle)
         return obs.ball_angle
 
     def angles(self, actions: np.ndarray, obs) -> np.ndarray:
@@ -114,13 +115,6 @@ class ActionSet:
         if self.relative_to_ball:
             return wrap_angle(self.references(obs) + self.offsets[actions])
         return self.offsets[actions]
-
-    def angle(self, action: int, obs) -> float:
-        """:meth:`angles` of one world's action, on the floats of its (finite) observation."""
-        offset = float(self.offsets[action])
-        if self.relative_to_ball:
-            return wrap_float(self.references(obs) + offset)
-        return offset
 
     def nearest(self, angle: np.ndarray, obs) -> np.ndarray:
         """Return the action whose phi_f is nearest to ``angle`` (rad) in each world."""

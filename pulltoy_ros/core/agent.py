@@ -16,11 +16,10 @@ decision that just ended (train mode) and picks a new action, else it holds the 
 (see "Decisions" in :mod:`pulltoy_ros.core.qlearning`). The angle is recomputed from the
 held action every step (an uneven offset follows the ball).
 When the episode ends (terminated or truncated) it returns ``done=True`` and angle 0.0,
-and takes no action. A step is one compiled call (``kernels.agent_step``: the same
-observation, rewards and update as the trainer's fused step) and, when a decision is due,
-the trainer's ``kernels.decide`` on the draws of ``qlearning.select_actions``; the learner
-node calls it every period, so it costs about 10 us, not the 60 of the numpy calls it
-replaced (BENCHMARKS.md). An agent driving ``World(n=1)``
+and takes no action. A step is one compiled call (``kernels.agent_period``: the same
+observation, rewards and update as the trainer's fused step and, when a decision is due,
+the trainer's ``kernels.decide`` on the draws of ``qlearning.select_actions``, drawn a
+decision ahead); the learner node calls it every period. An agent driving ``World(n=1)``
 with the Pulltoy law reproduces ``train(args)`` with ``num_worlds=1`` bit for bit for the
 heading-relative action sets (``even``, ``fine``). For ``uneven`` the agent hands out
 phi_f as an angle (the learner node publishes it) where the trainer turns the unit vector
@@ -44,12 +43,13 @@ import numpy as np
 from pulltoy_ros.core import kernels
 from pulltoy_ros.core.args import LearnerArgs
 from pulltoy_ros.core.control import require_finite
-from pulltoy_ros.core.discretize import Observation
 from pulltoy_ros.core.episodes import Problem
 from pulltoy_ros.core.errors import ConfigError, parse_choice
 from pulltoy_ros.core.qlearning import generators, initial_table
 from pulltoy_ros.core.qtable import load_table, save_table
 from pulltoy_ros.core.world import STATE_SIZE, WorldConfig
+
+COLUMN = (STATE_SIZE, 1)  # the state's shape in the kernels: world 0 of a batch
 
 
 class Mode(enum.StrEnum):
@@ -62,6 +62,10 @@ class Mode(enum.StrEnum):
     @classmethod
     def parse(cls, name: str) -> Mode:
         return parse_choice(cls, name, 'mode')
+
+
+MODE_CODES = {Mode.TRAIN: kernels.MODE_TRAIN, Mode.EVAL: kernels.MODE_EVAL,
+              Mode.PULLTOY: kernels.MODE_PULLTOY}
 
 
 class StepResult(NamedTuple):
@@ -91,7 +95,7 @@ class Agent:
                  table: np.ndarray | None = None, mode: Mode | str = Mode.TRAIN):
         self.args = args
         self.problem = Problem.from_args(args, world_config)
-        self.mode = Mode.parse(mode)
+        self._mode = Mode.parse(mode)
         rngs = generators(args.seed)
         self.rng = rngs.agent
         if table is None:
@@ -99,17 +103,22 @@ class Agent:
         elif table.shape != self.problem.table_shape:
             raise ConfigError(f'Q-table shape {table.shape} does not match the problem '
                               f'{self.problem.table_shape}')
-        self.table = table
+        self._table = table
         self.episodes = 0
         self.last_episode: EpisodeResult | None = None
         # The running episode and the held decision, in the trainer's per-world rows.
-        self._ints = np.zeros((kernels.INT_ROWS, 1), dtype=np.intp)
-        self._ints[kernels.I_HELD_STATE] = -1
+        ints = np.zeros((kernels.INT_ROWS, 1), dtype=np.intp)
+        ints[kernels.I_HELD_STATE] = -1
         self._floats = np.zeros((kernels.FLOAT_ROWS, 1))
-        self._heading = np.empty((2, 1))
-        self._heading_yaw = np.full(1, np.nan)
+        self._ints = ints
         self._uniform = np.zeros(1)
         self._random_action = np.zeros(1, dtype=np.int64)
+        self._drawn_used = True
+        self.draw_ahead()
+        # What kernels.agent_period takes after the state, but for the scalars.
+        self._arrays = (np.empty((2, 1)), np.full(1, np.nan), self.problem.space.parameters,
+                        self.problem.rewards.parameters, table.T, ints, self._floats,
+                        self.problem.actions.table, self._uniform, self._random_action)
         self._in_episode = False
 
     @classmethod
@@ -132,8 +141,29 @@ class Agent:
         save_table(path, self.table, self.args, self.problem.world.robot, episodes=self.episodes)
 
     @property
+    def mode(self) -> Mode:
+        return self._mode
+
+    @property
+    def table(self) -> np.ndarray:
+        """Return the Q-values, action-major (A, S); learning updates them in place."""
+        return self._table
+
+    @property
+    def episodes(self) -> int:
+        """Episodes finished (counting those of the table resumed from)."""
+        return self._episodes
+
+    @episodes.setter
+    def episodes(self, count: int) -> None:
+        # The schedules follow the episode count: worked out once an episode, not a step.
+        self._episodes = count
+        self._alpha = self.args.step_size(count)
+        self._epsilon = self.args.epsilon(count) if self._mode is Mode.TRAIN else 0.0
+
+    @property
     def epsilon(self) -> float:
-        return self.args.epsilon(self.episodes) if self.mode is Mode.TRAIN else 0.0
+        return self._epsilon
 
     @property
     def in_episode(self) -> bool:
@@ -145,19 +175,27 @@ class Agent:
 
     def step(self, state) -> StepResult:
         """One control period: learn from the ended decision, choose or hold the action."""
-        state = np.asarray(state, dtype=np.float64)
-        if state.size != STATE_SIZE:
-            raise ConfigError(f'state must have {STATE_SIZE} entries, got shape {state.shape}')
-        column = np.ascontiguousarray(state.reshape(STATE_SIZE, 1))
-        (index, ball_angle, ball_distance, goal_angle, reward, terminated, truncated, success,
-         due) = kernels.agent_step(
-            column, self._heading, self._heading_yaw, self.problem.space.parameters,
-            self.problem.rewards.parameters, self.table.T, self._ints, self._floats,
-            self.args.gamma, self.args.step_size(self.episodes), not self._in_episode,
-            self.mode is Mode.TRAIN)
-        if index < 0:  # the kernel checks finiteness; this names the bad entries
-            require_finite('state', state)
-        self._in_episode = True
+        column = np.asarray(state, dtype=np.float64)
+        if column.shape != COLUMN:
+            if column.size != STATE_SIZE:
+                raise ConfigError(f'state must have {STATE_SIZE} entries, got shape '
+                                  f'{column.shape}')
+            column = column.reshape(COLUMN)
+        period = kernels.agent_period(np.ascontiguousarray(column), *self.period_arguments())
+        if period[0] < 0:  # the kernel checks finiteness; this names the bad entries
+            require_finite('state', column)
+        return self.book(period)
+
+    def period_arguments(self) -> tuple:
+        """Return what ``kernels.agent_period`` takes after the state (:meth:`book` its result)."""
+        if self._drawn_used:  # the node draws after its step's publish; this is in case not
+            self.draw_ahead()
+        return self._arrays + (self.args.gamma, self._alpha, self._epsilon,
+                               not self._in_episode, MODE_CODES[self._mode])
+
+    def book(self, period: tuple) -> StepResult:
+        """Return the :class:`StepResult` of a ``kernels.agent_period`` call on a finite state."""
+        index, reward, terminated, truncated, success, action, angle, self._drawn_used = period
         if terminated or truncated:
             self.last_episode = EpisodeResult(
                 self.episodes, float(self._floats[kernels.F_RETURN, 0]),
@@ -165,18 +203,20 @@ class Agent:
             self.episodes += 1
             self._in_episode = False
             return StepResult(0.0, reward, True, success, -1, index)
-        if self.mode is Mode.PULLTOY:
-            action = int(self.problem.actions.pulltoy_actions(ball_angle))
-            return StepResult(float(ball_angle), reward, False, False, action, index)
-        if due:
-            # The draws of qlearning.select_actions for one world, in its order (a scalar
-            # draw gives the same number as one of size 1, at a third of the cost).
+        self._in_episode = True
+        if action < 0:  # Mode.PULLTOY: the bearing of the ball
+            action = int(self.problem.actions.pulltoy_actions(angle))
+        return StepResult(angle, reward, False, False, action, index)
+
+    def draw_ahead(self) -> None:
+        """
+        Draw the next decision's numbers if the last were used, as qlearning.select_actions does.
+
+        Drawn ahead, so that a step is one compiled call, and called by the learner node
+        once the step's angle is out; the sequence is the same, as nothing else draws from
+        ``rng`` (a scalar draw gives the number one of size 1 would, at a third of the cost).
+        """
+        if self._drawn_used:
             self._uniform[0] = self.rng.random()
-            self._random_action[0] = self.rng.integers(0, self.table.shape[0])
-            self._ints[kernels.I_DUE, 0] = 0
-            kernels.decide(self.table.T, self._ints, self._floats, 1, self._uniform,
-                           self._random_action, self.epsilon)
-        action = int(self._ints[kernels.I_HELD_ACTION, 0])
-        obs = Observation(index, ball_angle, ball_distance, goal_angle, np.nan)
-        return StepResult(self.problem.actions.angle(action, obs), reward, False, False, action,
-                          index)
+            self._random_action[0] = self.rng.integers(0, self._table.shape[0])
+            self._drawn_used = False

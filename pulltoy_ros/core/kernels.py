@@ -656,10 +656,10 @@ def unit_vectors(angles, out):
 # ball until it is closer to the front edge than the action's A_SWITCH distance, then the
 # opponent goal (the To-Ball / To-Goal target of the paper's Ball-To-Goal).
 REFERENCE_HEADING, REFERENCE_BALL, REFERENCE_GOAL, REFERENCE_TARGET = range(4)
-# Columns of an action table (ActionSet.table): reference, cos and sin of the offset, and
-# the switch distance of REFERENCE_TARGET.
-A_REFERENCE, A_COS, A_SIN, A_SWITCH = range(4)
-ACTION_COLUMNS = 4
+# Columns of an action table (ActionSet.table): reference, cos and sin of the offset, the
+# switch distance of REFERENCE_TARGET, and the offset itself (rad).
+A_REFERENCE, A_COS, A_SIN, A_SWITCH, A_OFFSET = range(5)
+ACTION_COLUMNS = 5
 
 
 @kernel
@@ -690,6 +690,24 @@ def action_direction(actions, action, ball_x, ball_y, goal_x, goal_y):
     else:
         x, y = unit(goal_x, goal_y)
     return x * offset_cos - y * offset_sin, x * offset_sin + y * offset_cos
+
+
+@kernel
+def action_angle(actions, action, ball_angle, ball_distance, goal_angle):
+    """
+    phi_f (rad) of ``action`` in one world: its offset from its reference, wrapped.
+
+    The one-world form of ``ActionSet.angles``, on the ball's and the opponent goal's
+    bearings and the ball's distance d_b (robot frame, from the front edge: observe_world).
+    """
+    reference = int(actions[action, A_REFERENCE])
+    offset = actions[action, A_OFFSET]
+    if reference == REFERENCE_HEADING:
+        return offset
+    if reference == REFERENCE_GOAL or (reference == REFERENCE_TARGET
+                                       and ball_distance < actions[action, A_SWITCH]):
+        return wrap(goal_angle + offset)
+    return wrap(ball_angle + offset)
 
 
 # -- observation ----------------------------------------------------------------------------
@@ -1255,3 +1273,36 @@ def agent_step(state, heading, heading_yaw, o, r, values, ints, floats, gamma, a
             values, ints, floats, 0, index, terminated)
     return (index, ball_angle, ball_distance, goal_angle, reward, terminated,
             done and not terminated, success, due)
+
+
+# Agent modes (agent.Mode): learn and explore, only act greedily, or follow the ball.
+MODE_TRAIN, MODE_EVAL, MODE_PULLTOY = range(3)
+
+
+@kernel
+def agent_period(state, heading, heading_yaw, o, r, values, ints, floats, actions, uniform,
+                 random_action, gamma, alpha, epsilon, starting, mode):
+    """
+    One period of the step-by-step agent (world 0): :func:`agent_step`, then its action.
+
+    A decision that is due (MODE_TRAIN, MODE_EVAL) is taken by :func:`decide` on the
+    drawn ``uniform[0]`` and ``random_action[0]`` (qlearning.select_actions' draws for one
+    world), drawn before they are needed so that the step is one call. Returns (index,
+    reward, terminated, truncated, success, action, angle, drew): the held action and its
+    phi_f (:func:`action_angle`); action -1 and the ball's bearing in MODE_PULLTOY; action
+    -1 and angle 0.0 when the episode ends; ``drew``: the draws were used, the caller
+    draws the next. Index -1: a NaN or inf entry in ``state``, nothing changed.
+    """
+    index, ball_angle, ball_distance, goal_angle, reward, terminated, truncated, success, due = (
+        agent_step(state, heading, heading_yaw, o, r, values, ints, floats, gamma, alpha,
+                   starting, mode == MODE_TRAIN))
+    if index < 0 or terminated or truncated:
+        return index, reward, terminated, truncated, success, -1, 0.0, False
+    if mode == MODE_PULLTOY:
+        return index, reward, False, False, False, -1, ball_angle, False
+    if due:
+        ints[I_DUE, 0] = 0
+        decide(values, ints, floats, 1, uniform, random_action, epsilon)
+    action = ints[I_HELD_ACTION, 0]
+    return (index, reward, False, False, False, action,
+            action_angle(actions, action, ball_angle, ball_distance, goal_angle), due)

@@ -244,6 +244,7 @@ class Placement(NamedTuple):
 
 
 MIN_START_GAP = 0.10  # m between robot and ball centres at a random start
+POSITION_ROWS = np.array([[ROBOT_X], [ROBOT_Y], [BALL_X], [BALL_Y]])  # of a random start
 
 
 def physics_parameters(c: WorldConfig) -> np.ndarray:
@@ -383,6 +384,9 @@ class World:
         start = np.zeros((STATE_SIZE, count))
         robot_margin = c.robot_size
         ball_margin = 2 * c.ball_radius
+        # Robot and ball positions as fractions of these spans, drawn in this row order.
+        spans = np.array([[c.half_length - robot_margin], [c.half_width - robot_margin],
+                          [c.half_length - ball_margin], [c.half_width - ball_margin]])
         pending = np.arange(count)
         while pending.size:
             k = pending.size
@@ -400,10 +404,8 @@ class World:
                 start[BALL_VX, pending] = dx * speed
                 start[BALL_VY, pending] = dy * speed
             else:
-                for axis, half in ((ROBOT_X, c.half_length), (ROBOT_Y, c.half_width)):
-                    start[axis, pending] = rng.uniform(-1, 1, k) * (half - robot_margin)
-                for axis, half in ((BALL_X, c.half_length), (BALL_Y, c.half_width)):
-                    start[axis, pending] = rng.uniform(-1, 1, k) * (half - ball_margin)
+                # One draw of (4, k): the numbers four draws of k would give, in that order.
+                start[POSITION_ROWS, pending] = rng.uniform(-1, 1, (4, k)) * spans
                 if scenario is Scenario.MOVING_BALL:
                     heading = rng.uniform(-np.pi, np.pi, k)
                     speed = rng.uniform(0.2, 0.6, k)

@@ -135,6 +135,8 @@ def decode_odometry(data: bytes) -> tuple[float, ...]:
 
 _DOUBLE = struct.Struct('<4sd')
 _TWIST = struct.Struct('<4sd32xd')  # linear.x, (linear.y/z, angular.x/y), angular.z
+TWIST_SIZE = 48  # bytes of a Twist's body
+TWIST_LINEAR_X, TWIST_ANGULAR_Z = 0, 40  # their body offsets
 
 
 def encode_float64(value: float) -> bytes:
@@ -155,7 +157,7 @@ def encode_twist(linear_x: float, angular_z: float) -> bytes:
 
 def decode_twist(data: bytes) -> tuple[float, float]:
     """(linear.x, angular.z) of one serialized geometry_msgs/Twist."""
-    _check(data, 48, 'Twist')
+    _check(data, TWIST_SIZE, 'Twist')
     return _TWIST.unpack_from(data)[1:]
 
 

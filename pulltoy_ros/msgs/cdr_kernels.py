@@ -16,16 +16,19 @@ touching Python objects.
 from __future__ import annotations
 
 import math
-from typing import Callable
+from typing import Callable, NamedTuple
 
 import numba
 import numpy as np
 
 from pulltoy_ros.core import kernels
+from pulltoy_ros.core.agent import Agent, StepResult
+from pulltoy_ros.core.args import LearnerArgs
 from pulltoy_ros.core.compiled import compile_kernels
+from pulltoy_ros.core.control import MAX_ANGLE
 from pulltoy_ros.core.world import (
     BALL_VX, BALL_VY, BALL_X, BALL_Y, ROBOT_X, ROBOT_Y, ROBOT_YAW, STATE_SIZE, V_LEFT,
-    V_RIGHT, WorldConfig)
+    V_RIGHT, World, WorldConfig)
 from pulltoy_ros.msgs import cdr
 from pulltoy_ros.msgs.convert import BALL_ODOMETRY, odometry_fields, ROBOT_ODOMETRY
 from pulltoy_ros.msgs.errors import MessageError
@@ -105,6 +108,26 @@ def odometry_pair_state(robot, ball, robot_frames, ball_frames, pose_at, wheel_s
 
 
 @kernels.kernel
+def odometry_pair_period(robot, ball, robot_frames, ball_frames, pose_at, wheel_separation,
+                         bounds, column, bits, heading, heading_yaw, o, r, values, ints, floats,
+                         actions, uniform, random_action, gamma, alpha, epsilon, starting, mode):
+    """
+    Run the learner's step in one call: :func:`odometry_pair_state`, ``kernels.agent_period``.
+
+    Returns (code, then agent_period's result): code DECODED, or OTHER / UNUSABLE, with
+    nothing changed but ``column``, for the general path (OdometryPairDecoder.state's codes).
+    """
+    code = odometry_pair_state(robot, ball, robot_frames, ball_frames, pose_at,
+                               wheel_separation, bounds, column, bits)
+    if code != DECODED:
+        return code, -1, 0.0, False, False, False, -1, 0.0, False
+    index, reward, terminated, truncated, success, action, angle, drew = kernels.agent_period(
+        column, heading, heading_yaw, o, r, values, ints, floats, actions, uniform,
+        random_action, gamma, alpha, epsilon, starting, mode)
+    return code, index, reward, terminated, truncated, success, action, angle, drew
+
+
+@kernels.kernel
 def state_pair_odometry(state, robot, ball, pose_at, sec, nanosec, wheel_separation, bits):
     """
     Write one world's ``state`` (9,) and stamp into the serialized ``robot`` and ``ball``.
@@ -129,6 +152,85 @@ def state_pair_odometry(state, robot, ball, pose_at, sec, nanosec, wheel_separat
     _put_double(ball, pose_at + _VY, state[BALL_VY], bits)
 
 
+@kernels.kernel
+def twist_step_odometry(twist, state, scored, heading, heading_yaw, physics, scratch, commands,
+                        wheel_separation, robot, ball, pose_at, sec, nanosec, bits):
+    """
+    Run the sim's lockstep step in one call: cmd_vel to wheels, a world step, the odometry.
+
+    ``twist``: a serialized Twist, whose linear.x and angular.z give the wheel speeds as
+    ``control.twist_to_wheels`` does; world 0 steps under them (``kernels.step_worlds``) and
+    its new state and stamp go into ``robot`` and ``ball`` (:func:`state_pair_odometry`).
+    Returns (code, v_right, v_left): DECODED, or OTHER (not a little-endian Twist) /
+    UNUSABLE (wheel speeds not finite) with nothing changed: the general path says why.
+    """
+    if len(twist) < cdr.ENCAPSULATION + cdr.TWIST_SIZE or twist[1] != cdr.CDR_LE:
+        return OTHER, 0.0, 0.0
+    linear = _double(twist, cdr.ENCAPSULATION + cdr.TWIST_LINEAR_X, bits)
+    half_turn = (_double(twist, cdr.ENCAPSULATION + cdr.TWIST_ANGULAR_Z, bits)
+                 * wheel_separation / 2.0)
+    right, left = linear + half_turn, linear - half_turn
+    if not (math.isfinite(right) and math.isfinite(left)):
+        return UNUSABLE, 0.0, 0.0
+    commands[0, 0] = right
+    commands[1, 0] = left
+    kernels.step_worlds(state, scored, heading, heading_yaw, physics, scratch, commands)
+    state_pair_odometry(state[:, 0], robot, ball, pose_at, sec, nanosec, wheel_separation,
+                        bits)
+    return DECODED, right, left
+
+
+@kernels.kernel
+def angle_twist(angle, thruster, speed, gain, wheel_separation, max_wheel_speed, twist, bits):
+    """
+    pulltoy_node's step in one call: a serialized Float64 angle to the serialized Twist.
+
+    ``kernels.angle_command`` of the angle (``control.angle_to_twist``) into ``twist``, a
+    serialized zero Twist. Returns DECODED, or OTHER (not a little-endian Float64) /
+    UNUSABLE (NaN, inf or beyond +-2 pi) with ``twist`` unchanged: the general path says why.
+    """
+    if len(angle) < cdr.ENCAPSULATION + 8 or angle[1] != cdr.CDR_LE:
+        return OTHER
+    phi = _double(angle, cdr.ENCAPSULATION, bits)
+    if not abs(phi) <= MAX_ANGLE:
+        return UNUSABLE
+    linear, angular = kernels.angle_command(phi, thruster, speed, gain, wheel_separation,
+                                            max_wheel_speed)
+    _put_double(twist, cdr.ENCAPSULATION + cdr.TWIST_LINEAR_X, linear, bits)
+    _put_double(twist, cdr.ENCAPSULATION + cdr.TWIST_ANGULAR_Z, angular, bits)
+    return DECODED
+
+
+class AngleTwister:
+    """:func:`angle_twist` with its buffers: what pulltoy_node sends for an angle."""
+
+    def __init__(self):
+        self.twist = np.frombuffer(cdr.encode_twist(0.0, 0.0), dtype=np.uint8).copy()
+        self.bits = np.zeros(1, dtype=np.uint64)
+
+    def twist_of(self, angle: bytes, thruster: bool, speed: float, gain: float,
+                 wheel_separation: float, max_wheel_speed: float) -> bytes | None:
+        """Return the serialized Twist of a serialized angle, or None (:func:`angle_twist`)."""
+        code = angle_twist(angle, thruster, speed, gain, wheel_separation, max_wheel_speed,
+                           self.twist, self.bits)
+        return self.twist.tobytes() if code == DECODED else None
+
+
+def time_fields(stamp_ns: int) -> tuple[int, int]:
+    """(sec, nanosec) of a builtin_interfaces/Time; MessageError if ``stamp_ns`` does not fit."""
+    if not 0 <= stamp_ns < MAX_STAMP_NS:
+        raise MessageError(f'stamp {stamp_ns} ns does not fit a builtin_interfaces/Time')
+    return stamp_ns // 1_000_000_000, stamp_ns % 1_000_000_000
+
+
+class SimStep(NamedTuple):
+    """A lockstep step of the sim (OdometryPairEncoder.step)."""
+
+    wheels: tuple[float, float]  # the command's (v_right, v_left), m/s, before any limit
+    robot: bytes                 # the new state's serialized robot/odom
+    ball: bytes                  # and ball/odom
+
+
 class OdometryPairEncoder:
     """
     :func:`~pulltoy_ros.msgs.convert.state_to_cdr` as one compiled call, for the sim's step.
@@ -143,16 +245,30 @@ class OdometryPairEncoder:
                              for layout, fields in zip((ROBOT_ODOMETRY, BALL_ODOMETRY), at_rest))
         self.pose_at = ROBOT_ODOMETRY.pose_at
         self.bits = np.zeros(1, dtype=np.uint64)
+        self.commands = np.zeros((2, 1))
 
     def encode(self, state: np.ndarray, stamp_ns: int,
                wheel_separation: float) -> tuple[bytes, bytes]:
         """Return the robot's and the ball's serialized Odometry of one world's (9,) state."""
-        if not 0 <= stamp_ns < MAX_STAMP_NS:
-            raise MessageError(f'stamp {stamp_ns} ns does not fit a builtin_interfaces/Time')
         robot, ball = self.buffers
-        state_pair_odometry(state, robot, ball, self.pose_at, stamp_ns // 1_000_000_000,
-                            stamp_ns % 1_000_000_000, wheel_separation, self.bits)
+        state_pair_odometry(state, robot, ball, self.pose_at, *time_fields(stamp_ns),
+                            wheel_separation, self.bits)
         return robot.tobytes(), ball.tobytes()
+
+    def step(self, twist: bytes, world: World, stamp_ns: int) -> SimStep | None:
+        """
+        Step ``world`` (N = 1) on a serialized cmd_vel; the new state's odometry at ``stamp_ns``.
+
+        One compiled call (:func:`twist_step_odometry`); None, with nothing changed, for a
+        message that is not a usable Twist (the general path says why).
+        """
+        robot, ball = self.buffers
+        code, right, left = twist_step_odometry(
+            twist, *world.arrays, self.commands, world.config.wheel_separation, robot, ball,
+            self.pose_at, *time_fields(stamp_ns), self.bits)
+        if code != DECODED:
+            return None
+        return SimStep((right, left), robot.tobytes(), ball.tobytes())
 
 
 class OdometryPairDecoder:
@@ -176,12 +292,19 @@ class OdometryPairDecoder:
         self.bounds = np.array(bounds, dtype=float)
         self.column = np.zeros((STATE_SIZE, 1))
         self.bits = np.zeros(1, dtype=np.uint64)
+        # What odometry_pair_state takes after the two messages.
+        self.arguments = (*self.frames, self.pose_at, self.wheel_separation, self.bounds,
+                          self.column, self.bits)
 
     def state(self, robot: bytes, ball: bytes) -> np.ndarray | None:
         """Return the pair's state column, or None (see the class docstring)."""
-        code = odometry_pair_state(robot, ball, *self.frames, self.pose_at,
-                                   self.wheel_separation, self.bounds, self.column, self.bits)
+        code = odometry_pair_state(robot, ball, *self.arguments)
         return self.column if code == DECODED else None
+
+    def step(self, robot: bytes, ball: bytes, agent: Agent) -> StepResult | None:
+        """``agent.step`` of the pair's state, decoded in the same call; None as :meth:`state`."""
+        period = odometry_pair_period(robot, ball, *self.arguments, *agent.period_arguments())
+        return agent.book(period[1:]) if period[0] == DECODED else None
 
 
 def compile_all_kernels(log: Callable[[str], None] | None = None) -> float:
@@ -191,6 +314,11 @@ def compile_all_kernels(log: Callable[[str], None] | None = None) -> float:
 
 def call_every_kernel() -> None:
     """Compile (or load) this module's kernels on inputs of the run-time types."""
-    OdometryPairEncoder().encode(np.zeros((STATE_SIZE, 1))[:, 0], 0, 0.1)
+    AngleTwister().twist_of(cdr.encode_float64(0.0), False, 1.0, 1.0, 0.1, 1.0)
+    encoder = OdometryPairEncoder()
+    encoder.encode(np.zeros((STATE_SIZE, 1))[:, 0], 0, 0.1)
+    encoder.step(cdr.encode_twist(0.0, 0.0), World(WorldConfig()), 0)
     data = ROBOT_ODOMETRY.encode(0, *[0.0] * len(cdr.ODOMETRY_FIELDS))
-    OdometryPairDecoder(0.1, np.ones(STATE_SIZE), ROBOT_ODOMETRY, ROBOT_ODOMETRY).state(data, data)
+    decoder = OdometryPairDecoder(0.1, np.ones(STATE_SIZE), ROBOT_ODOMETRY, ROBOT_ODOMETRY)
+    decoder.state(data, data)
+    decoder.step(data, data, Agent(LearnerArgs(init='zero')))

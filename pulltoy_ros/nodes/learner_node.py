@@ -66,6 +66,7 @@ SPEED_FACTOR = 10.0  # odometry faster than this x max_wheel_speed is not from a
 STATE_NAMES = ('robot x', 'robot y', 'robot yaw', 'V_right', 'V_left', 'ball x', 'ball y',
                'ball vx', 'ball vy')
 FRAME = cdr.frame_id_field(FIELD_FRAME)  # header.frame_id of the sim's messages, serialized
+STAMP_BYTES = slice(cdr.ENCAPSULATION, cdr.ENCAPSULATION + 8)  # header.stamp, serialized
 LEARNER_DEFAULTS = LearnerArgs()
 
 
@@ -122,8 +123,6 @@ class LearnerLoop:
     # more than the agent's step); msgs.cdr reads the few fields used.
     robot: bytes | None = None
     ball: bytes | None = None
-    robot_stamp: int | None = None  # ns, of ``robot``; None if unreadable
-    ball_stamp: int | None = None
     goal_known: bool = False
     last_stamp: int = -1         # ns, of the last state acted on
     min_stamp: int = 0           # ns: a state stamped before it is older than the last reset
@@ -215,11 +214,11 @@ class LearnerNode(ParameterNode):
         return True
 
     def on_robot(self, data: bytes) -> None:
-        self.loop.robot, self.loop.robot_stamp = data, self._stamp(data)
+        self.loop.robot = data
         self.try_step()
 
     def on_ball(self, data: bytes) -> None:
-        self.loop.ball, self.loop.ball_stamp = data, self._stamp(data)
+        self.loop.ball = data
         self.try_step()
 
     def _stamp(self, data: bytes) -> int | None:
@@ -235,29 +234,35 @@ class LearnerNode(ParameterNode):
     def try_step(self) -> None:
         """Act on the odometry pair if it is complete, new, and of the running episode."""
         loop = self.loop
-        stamp = loop.robot_stamp
-        if stamp is None or loop.ball_stamp is None or not loop.goal_known:
+        robot, ball = loop.robot, loop.ball
+        # A pair shares its stamp: compared as bytes, the first of the two costs no decoding.
+        if (robot is None or ball is None or not loop.goal_known
+                or robot[STAMP_BYTES] != ball[STAMP_BYTES]):
             return
-        paired = stamp == loop.ball_stamp
-        if paired and stamp < loop.last_stamp and not self.finished:
+        stamp = self._stamp(robot)
+        if stamp is None:
+            return
+        if stamp < loop.last_stamp and not self.finished:
             self.get_logger().warning(
                 f'odometry stamped {stamp} ns, before the last state ({loop.last_stamp} ns): '
                 'sim time went back (a restarted sim?); dropping the episode in flight and '
                 'starting over from this state', throttle_duration_sec=WARN_PERIOD)
             self.start_over()
-        if (loop.awaiting_reset or not paired
-                or stamp <= loop.last_stamp or stamp < loop.min_stamp or self.finished):
+        if (loop.awaiting_reset or stamp <= loop.last_stamp or stamp < loop.min_stamp
+                or self.finished):
             return
         loop.last_stamp = stamp
         loop.state_time = time.monotonic()
-        try:
-            state = self._state(loop.robot, loop.ball)
-        except ValueError as error:
-            self.get_logger().warning(f'holding the last angle: {error}',
-                                      throttle_duration_sec=WARN_PERIOD)
-            self.angle_pub.publish(cdr.encode_float64(loop.last_angle))
-            return
-        result = self.agent.step(state)
+        result = self.decoder.step(robot, ball, self.agent)  # the sim's pair: one call
+        if result is None:
+            try:
+                state = self._state(robot, ball)
+            except ValueError as error:
+                self.get_logger().warning(f'holding the last angle: {error}',
+                                          throttle_duration_sec=WARN_PERIOD)
+                self.angle_pub.publish(cdr.encode_float64(loop.last_angle))
+                return
+            result = self.agent.step(state)
         if self.reward_pub.listeners:  # nobody listening: skip the work
             self.reward_pub.publish(Float64(data=result.reward))
         if result.done:
@@ -265,12 +270,10 @@ class LearnerNode(ParameterNode):
         else:
             loop.last_angle = result.angle
             self.angle_pub.publish(cdr.encode_float64(result.angle))
+            self.agent.draw_ahead()  # off the loop's path: the angle is out
 
     def _state(self, robot: bytes, ball: bytes) -> np.ndarray:
         """Return the state of an odometry pair; ValueError if it cannot come from the sim."""
-        state = self.decoder.state(robot, ball)  # one compiled call for the sim's own pair
-        if state is not None:
-            return state
         reason = frame_reason(robot, 'robot/odom') or frame_reason(ball, 'ball/odom')
         if reason:
             raise ValueError(reason)
@@ -329,6 +332,12 @@ class LearnerNode(ParameterNode):
 
     def end_episode(self) -> None:
         self.loop.done_episodes += 1
+        if not self.finished:  # first: the sim starts the next episode while this one is booked
+            self.loop.awaiting_reset = True
+            if not self.reset_client.service_is_ready():
+                self.get_logger().warning('reset service not available; waiting for it',
+                                          throttle_duration_sec=WARN_PERIOD)
+            self.request_reset()
         self.episode_pub.publish(self.episode_status())
         every = self.values['save_every']
         if every and self.agent.episodes % every == 0:
@@ -336,12 +345,6 @@ class LearnerNode(ParameterNode):
         if self.finished:
             self.get_logger().info(f'{self.loop.done_episodes} episodes done; idle')
             self.save()
-            return
-        self.loop.awaiting_reset = True
-        if not self.reset_client.service_is_ready():
-            self.get_logger().warning('reset service not available; waiting for it',
-                                      throttle_duration_sec=WARN_PERIOD)
-        self.request_reset()
 
     def on_reset_done(self, future) -> None:
         if future is not self.loop.reset_future:

@@ -19,6 +19,7 @@ from pulltoy_ros.core.control import angle_to_twist
 from pulltoy_ros.core.errors import ConfigError
 from pulltoy_ros.core.world import WorldConfig
 from pulltoy_ros.msgs import cdr
+from pulltoy_ros.msgs.cdr_kernels import AngleTwister
 from pulltoy_ros.msgs.errors import MessageError
 from pulltoy_ros.nodes.base import (
     HeldPublisher, main_of, non_negative_finite, one_of, Param, ParameterNode, positive_finite,
@@ -52,11 +53,23 @@ class PulltoyNode(ParameterNode):
 
     def __init__(self, **kwargs):
         super().__init__('pulltoy_node', **kwargs)
+        self.twister = AngleTwister()
+        self.apply(set(self.PARAMETERS))
         self.cmd_pub = HeldPublisher(self, Twist, 'cmd_vel')
         self.angle_sub = self.create_subscription(Float64, 'pulltoy/angle', self.on_angle,
                                                   STREAM_QOS, raw=True)
 
+    def apply(self, names: set[str]) -> None:
+        values = self.values
+        # What AngleTwister.twist_of takes after the angle, as floats: one type for numba.
+        self.law = (values['method'] == 'thruster', *(float(values[name]) for name in (
+            'speed', 'gain', 'wheel_separation', 'max_wheel_speed')))
+
     def on_angle(self, data: bytes) -> None:
+        twist = self.twister.twist_of(data, *self.law)  # a usable angle: one compiled call
+        if twist is not None:
+            self.cmd_pub.publish(twist)
+            return
         values = self.values
         try:
             angle = cdr.decode_float64(data)

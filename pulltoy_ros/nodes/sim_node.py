@@ -48,7 +48,9 @@ MATCH_POLL = 0.02  # s between checks for the lockstep peers
 # s a lockstep start state waits for an answer before it goes again; as the learner's
 # WAIT_PERIOD, so that a copy goes to a lost peer, hardly ever to a slow one
 RESEND_PERIOD = 2.0
-SPEED_TOLERANCE = 1e-9  # relative; a limited command converted back and forth may round up
+# A command up to this x max_wheel_speed is not too fast: a limited one converted back and
+# forth may round up.
+SPEED_LIMIT = 1.0 + 1e-9
 
 
 @dataclasses.dataclass(slots=True)
@@ -129,19 +131,20 @@ class SimNode(ParameterNode):
         self.loop.sim_ns += self.period_ns
         self.publish_state()
 
-    def publish_state(self) -> None:
-        # Serialized by one compiled call: rclpy message objects cost more than the step.
+    def publish_state(self, robot: bytes | None = None, ball: bytes | None = None) -> None:
+        """Publish the state (serialized as ``robot`` and ``ball`` if given) at sim time."""
         loop = self.loop
-        robot, ball = self.encoder.encode(self.world.state[:, 0], loop.sim_ns,
-                                          self.world.config.wheel_separation)
+        if robot is None:  # serialized by one compiled call: cheaper than message objects
+            robot, ball = self.encoder.encode(self.world.state[:, 0], loop.sim_ns,
+                                              self.world.config.wheel_separation)
         # Unheard topics are skipped: rclpy would serialize them for nobody. The clock goes
         # first: whatever answers the state (the learner, the end of a run) comes after it.
-        if self.values['publish_clock'] and self.clock_pub.listeners:
+        if self.clock_pub.listeners and self.values['publish_clock']:
             self.clock_pub.publish(Clock(clock=time_msg(loop.sim_ns)))
         self.robot_pub.publish(robot)
         self.ball_pub.publish(ball)
-        if (self.marker_period_ns and loop.sim_ns >= loop.next_marker_ns
-                and self.marker_pub.listeners):
+        if (self.marker_pub.listeners and self.marker_period_ns
+                and loop.sim_ns >= loop.next_marker_ns):
             loop.next_marker_ns = loop.sim_ns + self.marker_period_ns
             self.marker_pub.publish(update_markers(self.markers, self.world.state[:, 0],
                                                    time_msg(loop.sim_ns)))
@@ -193,6 +196,35 @@ class SimNode(ParameterNode):
     # -- callbacks --------------------------------------------------------------------
 
     def on_cmd_vel(self, data: bytes) -> None:
+        loop = self.loop
+        loop.command_time = time.monotonic()
+        lockstep = self.values['lockstep']
+        if lockstep:
+            loop.start_sent = None  # answered
+            if not loop.paused:
+                self.step_on(data)
+                return
+        loop.command = self.command_of(data)
+        if lockstep:
+            loop.pending_command = loop.command
+
+    def step_on(self, data: bytes) -> None:
+        """Lockstep: step on a cmd_vel and publish; one compiled call for a usable Twist."""
+        loop = self.loop
+        stamp = loop.sim_ns + self.period_ns
+        stepped = self.encoder.step(data, self.world, stamp)
+        if stepped is None:
+            loop.command = self.command_of(data)  # a zero command, and the warning
+            self.step(*loop.command)
+            return
+        loop.command = stepped.wheels
+        loop.sim_ns = stamp
+        self.publish_state(stepped.robot, stepped.ball)
+        if max(map(abs, stepped.wheels)) > self.world.config.max_wheel_speed * SPEED_LIMIT:
+            self.command_of(data)  # its warning
+
+    def command_of(self, data: bytes) -> tuple[float, float]:
+        """Return the wheel speeds a cmd_vel asks for; warn if unusable (zero) or too fast."""
         config = self.world.config
         linear = angular = 0.0
         try:
@@ -202,22 +234,14 @@ class SimNode(ParameterNode):
         except (ConfigError, MessageError) as error:
             self.get_logger().warning(f'cmd_vel ignored, robot stopped: {error}',
                                       throttle_duration_sec=WARN_PERIOD)
-            command = (0.0, 0.0)
-        if max(map(abs, command)) > config.max_wheel_speed * (1.0 + SPEED_TOLERANCE):
+            return 0.0, 0.0
+        if max(map(abs, command)) > config.max_wheel_speed * SPEED_LIMIT:
             self.get_logger().warning(
                 f'cmd_vel (linear.x {linear!r}, angular.z {angular!r}) asks for '
                 f'wheel speeds {list(command)} m/s, beyond max_wheel_speed '
                 f'{config.max_wheel_speed}: the world scales them down (ratio kept)',
                 throttle_duration_sec=WARN_PERIOD)
-        loop = self.loop
-        loop.command = command
-        loop.command_time = time.monotonic()
-        if self.values['lockstep']:
-            loop.start_sent = None  # answered
-            if loop.paused:
-                loop.pending_command = command
-            else:
-                self.step(*command)
+        return command
 
     def on_reset(self, request: Trigger.Request, response: Trigger.Response):
         loop = self.loop

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from pulltoy_ros.core import kernels
 from pulltoy_ros.core.actions import ActionKind, ActionSet
 from pulltoy_ros.core.discretize import Observation
 from pulltoy_ros.core.errors import ConfigError
@@ -101,13 +102,12 @@ def test_unknown_action_set_lists_the_choices():
 @pytest.mark.parametrize('actions', [ActionSet.make('uneven'), ActionSet.make('uneven', 0.04),
                                      ActionSet.make('even'), ActionSet.make('fine')],
                          ids=['uneven', 'uneven_switch', 'even', 'fine'])
-def test_one_worlds_angle_on_floats_is_its_angles_entry_bit_for_bit(actions):
+def test_one_worlds_angle_kernel_is_its_angles_entry_bit_for_bit(actions):
     rng = np.random.default_rng(3)
     ball, goal = rng.uniform(-math.pi, math.pi, (2, 300))
     distance = rng.uniform(0.0, 0.1, 300)  # on both sides of the 0.04 m switch
     chosen = rng.integers(0, actions.size, 300)
     expected = actions.angles(chosen, seen(ball, goal, distance))
-    for w in range(300):
-        obs = Observation(0, float(ball[w]), float(distance[w]), float(goal[w]), math.nan)
-        got = actions.angle(int(chosen[w]), obs)
-        assert type(got) is float and got == expected[w]
+    for w in range(300):  # what the step-by-step agent publishes (kernels.agent_period)
+        got = kernels.action_angle(actions.table, chosen[w], ball[w], distance[w], goal[w])
+        assert got == expected[w]

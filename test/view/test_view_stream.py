@@ -126,7 +126,7 @@ def test_queued_stream_drops_the_oldest_when_full_and_counts_it():
             release.wait(10.0)
             handled.append(data)
 
-        def tick(self):
+        def tick(self, force=False):
             pass
 
     queued = QueuedStream(SlowStream(), size=3)
