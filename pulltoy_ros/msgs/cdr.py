@@ -15,6 +15,7 @@ Bytes that do not fit the layout raise :class:`~pulltoy_ros.msgs.errors.MessageE
 from __future__ import annotations
 
 import struct
+from typing import Mapping
 
 from pulltoy_ros.msgs.errors import MessageError
 
@@ -171,6 +172,31 @@ def diagnostic_array(stamp_ns: int, status: bytes) -> bytes:
     _check(status, 1, 'DiagnosticStatus')
     return (HEADER + struct.pack('<iIIxxxxI', stamp_ns // 1_000_000_000,
                                  stamp_ns % 1_000_000_000, 1, 1) + status[ENCAPSULATION:])
+
+
+def encode_diagnostic_status(level: int, name: str, message: str, values: Mapping[str, str],
+                             hardware_id: str = '') -> bytes:
+    """Return one serialized diagnostic_msgs/DiagnosticStatus (:func:`diagnostic_status`)."""
+    parts = [HEADER, bytes((level,))]
+    size = 1  # of the body so far: each string's length is 4-aligned from the body's start
+
+    def put(length: int, text: bytes = b'') -> None:
+        nonlocal size
+        padding = b'\0' * (-size % 4)
+        parts.extend((padding, struct.pack('<I', length), text))
+        size += len(padding) + 4 + len(text)
+
+    def put_string(text: str) -> None:
+        data = text.encode() + b'\0'
+        put(len(data), data)
+
+    for text in (name, message, hardware_id):
+        put_string(text)
+    put(len(values))
+    for key, value in values.items():
+        put_string(key)
+        put_string(value)
+    return b''.join(parts)
 
 
 def diagnostic_status(data: bytes) -> tuple[str, dict[str, str]]:

@@ -37,7 +37,7 @@ import math
 from pathlib import Path
 import time
 
-from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 import numpy as np
@@ -68,6 +68,7 @@ STATE_NAMES = ('robot x', 'robot y', 'robot yaw', 'V_right', 'V_left', 'ball x',
 FRAME = cdr.frame_id_field(FIELD_FRAME)  # header.frame_id of the sim's messages, serialized
 STAMP_BYTES = slice(cdr.ENCAPSULATION, cdr.ENCAPSULATION + 8)  # header.stamp, serialized
 LEARNER_DEFAULTS = LearnerArgs()
+OK = DiagnosticStatus.OK[0]  # the level, a byte
 
 
 def learner_parameters() -> dict[str, Param]:
@@ -332,16 +333,18 @@ class LearnerNode(ParameterNode):
 
     def end_episode(self) -> None:
         self.loop.done_episodes += 1
-        if not self.finished:  # first: the sim starts the next episode while this one is booked
+        # Before the reset: a recording splits episodes at this message, so it must come
+        # before the next episode's start state.
+        self.episode_pub.publish(self.episode_status())
+        if not self.finished:
             self.loop.awaiting_reset = True
             if not self.reset_client.service_is_ready():
                 self.get_logger().warning('reset service not available; waiting for it',
                                           throttle_duration_sec=WARN_PERIOD)
             self.request_reset()
-        self.episode_pub.publish(self.episode_status())
         every = self.values['save_every']
         if every and self.agent.episodes % every == 0:
-            self.save()
+            self.save()  # a table file: the sim starts the next episode meanwhile
         if self.finished:
             self.get_logger().info(f'{self.loop.done_episodes} episodes done; idle')
             self.save()
@@ -356,15 +359,16 @@ class LearnerNode(ParameterNode):
         self.loop.awaiting_reset = False
         self.try_step()
 
-    def episode_status(self) -> DiagnosticStatus:
+    def episode_status(self) -> bytes:
+        """Return the serialized DiagnosticStatus of the last episode (cheaper than the object)."""
         episode = self.agent.last_episode
         values = {'episode': episode.episode, 'return': episode.ret, 'steps': episode.steps,
                   'success': episode.success, 'epsilon': self.agent.epsilon,
                   'mode': self.values['mode'], 'task': self.values['task']}
-        return DiagnosticStatus(
-            level=DiagnosticStatus.OK, name=f'{self.get_name()}/episode',
-            message=f'episode {episode.episode}: {"success" if episode.success else "failure"}',
-            values=[KeyValue(key=key, value=str(value)) for key, value in values.items()])
+        return cdr.encode_diagnostic_status(
+            OK, f'{self.get_name()}/episode',
+            f'episode {episode.episode}: {"success" if episode.success else "failure"}',
+            {key: str(value) for key, value in values.items()})
 
     def save(self) -> None:
         if self.values['table'] and self.agent.mode is Mode.TRAIN:

@@ -1,6 +1,9 @@
 from __future__ import annotations
 
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from nav_msgs.msg import Odometry
 import numpy as np
 from pulltoy_ros.core.world import World, WorldConfig
@@ -73,3 +76,19 @@ def test_a_layout_reads_other_frame_ids_as_the_general_decoder_does():
     assert layout.fields(data) == cdr.decode_odometry(data)
     ours = layout.encode(STAMP_NS, *range(1, 10))
     assert layout.fields(ours) == cdr.decode_odometry(ours) == tuple(map(float, range(1, 10)))
+
+
+ROS_TEXT = st.text(st.characters(codec='utf-8', exclude_characters='\0'))  # C strings
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.sampled_from([0, 1, 2, 3]), ROS_TEXT, ROS_TEXT, ROS_TEXT,
+       st.dictionaries(ROS_TEXT, ROS_TEXT, max_size=8))
+def test_a_serialized_diagnostic_status_is_the_message_rclpy_reads(
+        level, name, message, hardware_id, values):
+    data = cdr.encode_diagnostic_status(level, name, message, values, hardware_id)
+    expected = DiagnosticStatus(level=bytes((level,)), name=name, message=message,
+                                hardware_id=hardware_id,
+                                values=[KeyValue(key=k, value=v) for k, v in values.items()])
+    assert deserialize_message(data, DiagnosticStatus) == expected
+    assert cdr.diagnostic_status(data) == (name, values)
