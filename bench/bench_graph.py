@@ -1,7 +1,7 @@
 """
 Lockstep speed of the node graph, next to a bare 3-hop DDS ring, in one run.
 
-``python -m bench.bench_graph [--episodes 150] [--repeats 3] [--starts 10]`` prints
+``python -m bench.bench_graph [--episodes 150] [--repeats 9] [--starts 10]`` prints
 (medians of ``--repeats`` interleaved runs):
 
 - ring: three processes passing one serialized Twist around (``ring/0 -> ring/1 -> ring/2
@@ -285,7 +285,10 @@ def main(argv: list[str] | None = None) -> int:
                         help=argparse.SUPPRESS)
     parser.add_argument('--rounds', type=int, default=3000)
     parser.add_argument('--episodes', type=int, default=150)
-    parser.add_argument('--repeats', type=int, default=3)
+    # A run lasts a few seconds, and this host's speed moves by a quarter between them:
+    # per-run ratios of 0.5-1.1 around a median of 0.8 (BENCHMARKS.md), so the median of
+    # three is a coin toss at the target.
+    parser.add_argument('--repeats', type=int, default=9)
     parser.add_argument('--starts', type=int, default=10, help='bring-ups timed for discovery')
     args, _ = parser.parse_known_args(argv)
     if args.ring_member >= 0:
