@@ -1,15 +1,23 @@
 """
-The lockstep's every-step odometry as compiled calls: a state to the two messages and back.
+Each lockstep node's every-step work as one compiled call, message bytes in, bytes out.
 
-The sim's pair (its own frame ids, so every field sits at a fixed offset:
+The sim's odometry pair (its own frame ids, so every field sits at a fixed offset:
 :class:`~pulltoy_ros.msgs.cdr.OdometryLayout`) is written by :func:`state_pair_odometry`
-(:class:`OdometryPairEncoder`, the sim node's every step) and read, with the finiteness
-and plausibility checks, by :func:`odometry_pair_state` (:class:`OdometryPairDecoder`, the
-learner node's). Both give what :func:`~pulltoy_ros.msgs.convert.state_to_cdr` and
-:func:`~pulltoy_ros.msgs.convert.cdr_to_state` give, bit for bit (``test_cdr_kernels``);
-the decoder leaves any other layout and every bad value to ``cdr_to_state``, which names
-what is wrong. In the running graph a node's Python costs several times its loop time
-(cold caches after each wake-up): one call touching a few hundred bytes replaces a dozen
+and read, with the finiteness and plausibility checks, by :func:`odometry_pair_state`:
+bit for bit what :func:`~pulltoy_ros.msgs.convert.state_to_cdr` and
+:func:`~pulltoy_ros.msgs.convert.cdr_to_state` give. On them, one call per node and step:
+
+- sim_node: :meth:`OdometryPairEncoder.step`, the cmd_vel Twist to wheel speeds, the
+  world step and the new odometry (:func:`twist_step_odometry`);
+- learner_node: :meth:`OdometryPairDecoder.step`, the pair to the state and the agent's
+  period, ``kernels.agent_period`` (:func:`odometry_pair_period`);
+- pulltoy_node: :meth:`AngleTwister.twist_of`, the angle to the law's Twist
+  (:func:`angle_twist`).
+
+Each equals the general path it stands for, bit for bit (``test_cdr_kernels``), and
+leaves any other layout and every bad value to that path, whose errors name what is
+wrong. In the running graph a node's Python costs several times its loop time (cold
+caches after each wake-up): one call touching a few hundred bytes replaces a dozen
 touching Python objects.
 """
 

@@ -220,13 +220,12 @@ class SimNode(ParameterNode):
         loop.command = stepped.wheels
         loop.sim_ns = stamp
         self.publish_state(stepped.robot, stepped.ball)
-        if max(map(abs, stepped.wheels)) > self.world.config.max_wheel_speed * SPEED_LIMIT:
+        if self.too_fast(stepped.wheels):
             self.command_of(data)  # its warning
 
     def command_of(self, data: bytes) -> tuple[float, float]:
         """Return the wheel speeds a cmd_vel asks for; warn if unusable (zero) or too fast."""
         config = self.world.config
-        linear = angular = 0.0
         try:
             linear, angular = cdr.decode_twist(data)
             right, left = twist_to_wheels(linear, angular, config.wheel_separation)
@@ -235,13 +234,16 @@ class SimNode(ParameterNode):
             self.get_logger().warning(f'cmd_vel ignored, robot stopped: {error}',
                                       throttle_duration_sec=WARN_PERIOD)
             return 0.0, 0.0
-        if max(map(abs, command)) > config.max_wheel_speed * SPEED_LIMIT:
+        if self.too_fast(command):
             self.get_logger().warning(
                 f'cmd_vel (linear.x {linear!r}, angular.z {angular!r}) asks for '
                 f'wheel speeds {list(command)} m/s, beyond max_wheel_speed '
                 f'{config.max_wheel_speed}: the world scales them down (ratio kept)',
                 throttle_duration_sec=WARN_PERIOD)
         return command
+
+    def too_fast(self, wheels: tuple[float, float]) -> bool:
+        return max(map(abs, wheels)) > self.world.config.max_wheel_speed * SPEED_LIMIT
 
     def on_reset(self, request: Trigger.Request, response: Trigger.Response):
         loop = self.loop

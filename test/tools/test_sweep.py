@@ -161,9 +161,12 @@ def kill_workers(targets: dict[str, int], found: dict[str, list[int]], stop: thr
 
 def test_a_killed_worker_is_retried_once_then_its_run_fails_and_the_others_finish(
         tmp_path: Path, local_ray):
-    spec = load_spec(spec_file(tmp_path, {'task': ['ball', 'offense'], 'actions': 'uneven'},
-                               seeds=(1, 2)))
+    # The two runs to kill last about 1.5 s: a tiny one (0.3 s) can end between two scans
+    # of /proc on a loaded machine, and then no kill happens (a full suite here, once).
+    spec = load_spec(spec_file(tmp_path, [{'task': 'ball', 'episodes': 100_000, 'eval_every': 0},
+                                          {'task': 'offense'}], seeds=(1, 2)))
     killed_once, killed_twice = spec.runs[0].name, spec.runs[1].name
+    assert [run.settings['task'] for run in spec.runs] == ['ball', 'ball', 'offense', 'offense']
     found: dict[str, list[int]] = {}
     stop = threading.Event()
     killer = threading.Thread(target=kill_workers, daemon=True,
