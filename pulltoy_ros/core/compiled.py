@@ -43,6 +43,7 @@ def call_every_kernel() -> None:
     k.step_worlds(state, scored, heading, heading_yaw, p, scratch, np.zeros((2, n)))
     k.refresh_headings(state, heading, heading_yaw)
     index = np.zeros(n, dtype=np.int64)
+    k.place_starts(state, index.copy(), np.ones((7, n)), np.ones(7), k.START_DEFENSE, 1.0, 0.1)
     features = np.zeros((4, n))
     observed = np.zeros((k.OBSERVED_ROWS, n))
     k.observe_worlds(state, heading, heading_yaw, o, index, observed, features)

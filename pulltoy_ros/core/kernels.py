@@ -591,6 +591,51 @@ def step_worlds(state, scored, heading, heading_yaw, p, scratch, commands):
     return -1
 
 
+# -- random starts (World.starts) -------------------------------------------------------------
+
+# How the rows of a start's draws become a start (world.start_draws gives the rows).
+START_RANDOM, START_MOVING_BALL, START_DEFENSE = range(3)
+DEFENSE_AIM = 0.75  # of the goal mouth (less the ball) the defense ball aims within
+
+
+@kernel
+def place_starts(start, pending, draws, scale, scenario, half_length, min_gap):
+    """
+    Write the starts of the worlds ``pending`` from their columns of ``draws`` x ``scale``.
+
+    Rows: yaw, robot x, robot y, ball x, ball y, then two for the ball's velocity
+    (heading and speed; defense: the aim across the goal mouth and the speed). The
+    worlds whose robot and ball are closer than ``min_gap`` move to the front of
+    ``pending``, in order; returns how many (they draw again).
+    """
+    close = 0
+    for j in range(pending.size):
+        w = pending[j]
+        robot_x = draws[1, j] * scale[1]
+        robot_y = draws[2, j] * scale[2]
+        ball_x = draws[3, j] * scale[3]
+        ball_y = draws[4, j] * scale[4]
+        start[ROBOT_YAW, w] = draws[0, j]
+        start[ROBOT_X, w] = robot_x
+        start[ROBOT_Y, w] = robot_y
+        start[BALL_X, w] = ball_x
+        start[BALL_Y, w] = ball_y
+        if scenario == START_MOVING_BALL:
+            speed = draws[6, j]
+            start[BALL_VX, w] = speed * math.cos(draws[5, j])
+            start[BALL_VY, w] = speed * math.sin(draws[5, j])
+        elif scenario == START_DEFENSE:  # rolling from the far half into the own goal
+            dx = -half_length - ball_x
+            dy = draws[5, j] * scale[5] * DEFENSE_AIM - ball_y
+            speed = draws[6, j] / math.hypot(dx, dy)
+            start[BALL_VX, w] = dx * speed
+            start[BALL_VY, w] = dy * speed
+        if math.hypot(ball_x - robot_x, ball_y - robot_y) < min_gap:
+            pending[close] = w
+            close += 1
+    return close
+
+
 # -- the Pulltoy law and the action mapping ---------------------------------------------------
 
 @kernel

@@ -244,7 +244,35 @@ class Placement(NamedTuple):
 
 
 MIN_START_GAP = 0.10  # m between robot and ball centres at a random start
-POSITION_ROWS = np.array([[ROBOT_X], [ROBOT_Y], [BALL_X], [BALL_Y]])  # of a random start
+START_CODES = {Scenario.RANDOM: kernels.START_RANDOM,  # the scenarios that draw
+               Scenario.MOVING_BALL: kernels.START_MOVING_BALL,
+               Scenario.DEFENSE: kernels.START_DEFENSE}
+
+
+def start_draws(c: WorldConfig, scenario: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """
+    Return the (low, high) of each uniform draw of a random start, and what it is scaled by.
+
+    One row per draw, in draw order (yaw, robot x y, ball x y, then the ball's velocity), as
+    ``kernels.place_starts`` reads them. A position is a fraction of its span (scale 1: the
+    draw is the position): robot and ball stay clear of the walls by their size.
+    """
+    robot_margin = c.robot_size
+    ball_margin = 2 * c.ball_radius
+    if scenario is Scenario.DEFENSE:
+        # Robot anywhere but the far end; ball in the far half heading for the mouth.
+        rows = [(-math.pi, math.pi, 1.0), (-c.half_length + robot_margin, 0.3, 1.0),
+                (-1.0, 1.0, c.half_width - robot_margin), (0.0, c.half_length - 0.2, 1.0),
+                (-1.0, 1.0, c.half_width - 0.2), (-1.0, 1.0, c.goal_width / 2 - c.ball_radius),
+                (0.4, 0.7, 1.0)]
+    else:
+        rows = [(-math.pi, math.pi, 1.0), (-1.0, 1.0, c.half_length - robot_margin),
+                (-1.0, 1.0, c.half_width - robot_margin), (-1.0, 1.0, c.half_length - ball_margin),
+                (-1.0, 1.0, c.half_width - ball_margin)]
+        if scenario is Scenario.MOVING_BALL:
+            rows += [(-math.pi, math.pi, 1.0), (0.2, 0.6, 1.0)]  # heading, speed
+    low, high, scale = np.array(rows).T.copy()  # each contiguous: one type for numba
+    return low[:, None], high[:, None], scale
 
 
 def physics_parameters(c: WorldConfig) -> np.ndarray:
@@ -316,6 +344,7 @@ class World:
     def config(self, value: WorldConfig) -> None:
         self._config = value
         self.physics = physics_parameters(value)
+        self._start_draws = {scenario: start_draws(value, scenario) for scenario in START_CODES}
 
     @property
     def state(self) -> np.ndarray:
@@ -380,40 +409,14 @@ class World:
         return start
 
     def _sample(self, rng: np.random.Generator, scenario: Scenario, count: int) -> np.ndarray:
-        c = self.config
+        low, high, scale = self._start_draws[scenario]
         start = np.zeros((STATE_SIZE, count))
-        robot_margin = c.robot_size
-        ball_margin = 2 * c.ball_radius
-        # Robot and ball positions as fractions of these spans, drawn in this row order.
-        spans = np.array([[c.half_length - robot_margin], [c.half_width - robot_margin],
-                          [c.half_length - ball_margin], [c.half_width - ball_margin]])
         pending = np.arange(count)
-        while pending.size:
-            k = pending.size
-            start[ROBOT_YAW, pending] = rng.uniform(-np.pi, np.pi, k)
-            if scenario is Scenario.DEFENSE:
-                # Robot anywhere but the far end; ball in the far half heading for the mouth.
-                start[ROBOT_X, pending] = rng.uniform(-c.half_length + robot_margin, 0.3, k)
-                start[ROBOT_Y, pending] = rng.uniform(-1, 1, k) * (c.half_width - robot_margin)
-                start[BALL_X, pending] = rng.uniform(0.0, c.half_length - 0.2, k)
-                start[BALL_Y, pending] = rng.uniform(-1, 1, k) * (c.half_width - 0.2)
-                aim_y = rng.uniform(-1, 1, k) * (c.goal_width / 2 - c.ball_radius) * 0.75
-                dx = -c.half_length - start[BALL_X, pending]
-                dy = aim_y - start[BALL_Y, pending]
-                speed = rng.uniform(0.4, 0.7, k) / np.hypot(dx, dy)
-                start[BALL_VX, pending] = dx * speed
-                start[BALL_VY, pending] = dy * speed
-            else:
-                # One draw of (4, k): the numbers four draws of k would give, in that order.
-                start[POSITION_ROWS, pending] = rng.uniform(-1, 1, (4, k)) * spans
-                if scenario is Scenario.MOVING_BALL:
-                    heading = rng.uniform(-np.pi, np.pi, k)
-                    speed = rng.uniform(0.2, 0.6, k)
-                    start[BALL_VX, pending] = speed * np.cos(heading)
-                    start[BALL_VY, pending] = speed * np.sin(heading)
-            gap = np.hypot(start[BALL_X, pending] - start[ROBOT_X, pending],
-                           start[BALL_Y, pending] - start[ROBOT_Y, pending])
-            pending = pending[gap < MIN_START_GAP]
+        while pending.size:  # the worlds whose robot and ball came too close draw again
+            draws = rng.uniform(low, high, (low.shape[0], pending.size))
+            close = kernels.place_starts(start, pending, draws, scale, START_CODES[scenario],
+                                         self.config.half_length, MIN_START_GAP)
+            pending = pending[:close]
         return start
 
     # -- dynamics ---------------------------------------------------------------------

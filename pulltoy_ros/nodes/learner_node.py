@@ -338,10 +338,11 @@ class LearnerNode(ParameterNode):
         self.episode_pub.publish(self.episode_status())
         if not self.finished:
             self.loop.awaiting_reset = True
+            self.request_reset()
+            # Asked after the request, which waits for nothing: the sim starts sooner.
             if not self.reset_client.service_is_ready():
                 self.get_logger().warning('reset service not available; waiting for it',
                                           throttle_duration_sec=WARN_PERIOD)
-            self.request_reset()
         every = self.values['save_every']
         if every and self.agent.episodes % every == 0:
             self.save()  # a table file: the sim starts the next episode meanwhile

@@ -276,6 +276,25 @@ def test_random_starts_keep_robot_and_ball_apart():
     assert_ball_inside(world, 0)
 
 
+def test_each_scenario_starts_the_ball_as_its_docstring_says():
+    c = CONFIG
+    rng = np.random.default_rng(8)
+    world = World(n=4096)
+    world.reset(rng, Scenario.RANDOM)
+    assert not world.state[[BALL_VX, BALL_VY]].any()
+    world.reset(rng, Scenario.MOVING_BALL)
+    speed = np.hypot(world.state[BALL_VX], world.state[BALL_VY])
+    assert speed.min() >= 0.2 - 1e-12 and speed.max() <= 0.6 + 1e-12
+    world.reset(rng, Scenario.DEFENSE)
+    s = world.state
+    speed = np.hypot(s[BALL_VX], s[BALL_VY])
+    assert speed.min() >= 0.4 - 1e-12 and speed.max() <= 0.7 + 1e-12
+    assert s[BALL_X].min() >= 0.0 and np.all(s[BALL_VX] < 0)
+    # Rolling straight on, the ball crosses the own goal line inside the mouth.
+    crossing_y = s[BALL_Y] + s[BALL_VY] * (-c.half_length - s[BALL_X]) / s[BALL_VX]
+    assert np.abs(crossing_y).max() <= 0.75 * (c.goal_width / 2 - c.ball_radius) + 1e-9
+
+
 @pytest.mark.parametrize('law', ['random', 'pulltoy'])
 # Still balls start moving one by one as robots push them; robots ramp, turn and push.
 @pytest.mark.parametrize('scenario', [Scenario.MOVING_BALL, Scenario.RANDOM])
