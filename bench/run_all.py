@@ -19,7 +19,7 @@ import sys
 import time
 
 SCRIPTS = ('bench_core', 'bench_trainer', 'bench_envs', 'bench_learning', 'bench_graph',
-           'bench_bags', 'bench_view', 'profile_paths')
+           'hop_times', 'bench_bags', 'bench_view', 'profile_paths')
 
 
 def machine() -> str:

@@ -1,0 +1,184 @@
+"""
+Where a lockstep step's time goes, hop by hop, in the graph and in its skeleton.
+
+``python -m bench.hop_times [--repeats 5] [--episodes 150] [--rounds 3000]`` runs
+``bench_graph``'s skeleton and the 3-process graph in turn, each process timestamping its
+message callbacks and publishes (``bench/hop_probe``, loaded through ``PYTHONPATH``), and
+prints the medians over the repeats of each run's steady state (from the 300th step to the
+50th from the end):
+
+- us a step (all of it, resets included);
+- each node's part of the loop: from taking the message that makes it act to the end of
+  the publish that passes the loop on (sim: cmd_vel in -> ball/odom out; learner:
+  ball/odom in -> pulltoy/angle out; pulltoy: angle in -> cmd_vel out);
+- each transit: from the end of a publish to the start of its callback in the next
+  process (DDS, the executor's wake-up, rclpy taking the message);
+- the graph's resets: from the learner taking the episode's last state to its next angle
+  out (the reset request, the sim's reset and start state, the answer), against one
+  normal step (ball/odom in to the next), and the share of the run they take.
+
+Where the graph's column exceeds the skeleton's is what the nodes add to a step. The
+timestamps cost about a microsecond each, in both columns.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from pathlib import Path
+import statistics
+import sys
+import tempfile
+from unittest import mock
+
+from bench.bench_graph import bench_graph, bench_skeleton
+
+PROBE_DIR = Path(__file__).with_name('hop_probe')
+ROLES = ('sim', 'learner', 'pulltoy')
+WARMUP_STEPS = 300
+TAIL_STEPS = 50
+# (row, process, topic taken, topic published): each node's part of the loop
+PARTS = (('sim: cmd_vel in -> ball/odom out', 'sim', '/cmd_vel', '/ball/odom'),
+         ('learner: ball/odom in -> angle out', 'learner', '/ball/odom', '/pulltoy/angle'),
+         ('pulltoy: angle in -> cmd_vel out', 'pulltoy', '/pulltoy/angle', '/cmd_vel'))
+# (row, publisher, subscriber, topic)
+TRANSITS = (('transit robot/odom', 'sim', 'learner', '/robot/odom'),
+            ('transit ball/odom', 'sim', 'learner', '/ball/odom'),
+            ('transit pulltoy/angle', 'learner', 'pulltoy', '/pulltoy/angle'),
+            ('transit cmd_vel', 'pulltoy', 'sim', '/cmd_vel'))
+
+
+def role_of(argv: list[str]) -> str | None:
+    """Return the loop role of a node process (graph or skeleton) from its command line."""
+    for role in ROLES:
+        if argv[0].endswith(f'{role}_node') or f'--skeleton-role {role}' in ' '.join(argv):
+            return role
+    return None
+
+
+def load_events(log_dir: Path) -> dict[str, list[tuple]]:
+    """Each role's events ``(start, kind, name, end)``, in start order."""
+    events = {}
+    for path in log_dir.glob('*.json'):
+        logged = json.loads(path.read_text())
+        role = role_of(logged['argv'])
+        if role:
+            events[role] = sorted(tuple(event) for event in logged['events'])
+    missing = set(ROLES) - set(events)
+    if missing:
+        raise RuntimeError(f'no timestamps from {", ".join(sorted(missing))} in {log_dir}')
+    return events
+
+
+def of(events, kind: str, name: str) -> list[tuple]:
+    return [event for event in events if event[1] == kind and event[2] == name]
+
+
+def part_times(events, taken: str, published: str) -> list[tuple[float, float]]:
+    """(start, seconds) from each callback on ``taken`` to the end of its ``published``."""
+    times = []
+    publishes = iter(of(events, 'pub', published))
+    pub = next(publishes, None)
+    for start, _, _, end in of(events, 'in', taken):
+        while pub is not None and pub[0] < start:
+            pub = next(publishes, None)
+        if pub is not None and pub[0] <= end:
+            times.append((start, pub[3] - start))
+    return times
+
+
+def transit_times(sender, receiver, topic: str) -> list[tuple[float, float]]:
+    """(start, seconds) from the end of the n-th publish to the start of the n-th callback."""
+    return [(taken[0], taken[0] - sent[3])
+            for sent, taken in zip(of(sender, 'pub', topic), of(receiver, 'in', topic))]
+
+
+def reset_times(learner) -> tuple[list[float], list[float]]:
+    """
+    Return the resets' and the normal steps' seconds, from the learner's events.
+
+    A reset: from a state the learner took without answering to its next angle out. A
+    normal step: from a state it answered to the next state.
+    """
+    taken = of(learner, 'in', '/ball/odom')
+    angles = [event[3] for event in of(learner, 'pub', '/pulltoy/angle')]
+    resets, steps = [], []
+    index = 0
+    for current, following in zip(taken, taken[1:]):
+        while index < len(angles) and angles[index] < current[0]:
+            index += 1
+        if index == len(angles):
+            break
+        if angles[index] <= current[3]:
+            steps.append(following[0] - current[0])
+        else:
+            resets.append(angles[index] - current[0])
+    return resets, steps
+
+
+def analyse(log_dir: Path) -> dict[str, float]:
+    """Return the figures of one run, in microseconds (see the module docstring)."""
+    events = load_events(log_dir)
+    steps = of(events['sim'], 'in', '/cmd_vel')[WARMUP_STEPS:-TAIL_STEPS]
+    first, last = steps[0][0], steps[-1][0]
+
+    def median(times) -> float:
+        kept = [seconds for start, seconds in times if first <= start <= last]
+        return statistics.median(kept) * 1e6 if kept else float('nan')
+
+    figures = {'us a step': (last - first) / (len(steps) - 1) * 1e6}
+    for row, role, taken, published in PARTS:
+        figures[row] = median(part_times(events[role], taken, published))
+    for row, sender, receiver, topic in TRANSITS:
+        figures[row] = median(transit_times(events[sender], events[receiver], topic))
+    figures['loop (parts + transits but robot/odom)'] = sum(
+        figures[row] for row, *_ in PARTS + TRANSITS[1:])
+    resets, normal = reset_times([e for e in events['learner'] if first <= e[0] <= last])
+    if resets:
+        figures['reset: last state in -> next angle out'] = statistics.median(resets) * 1e6
+        figures['normal step: state in -> next state in'] = statistics.median(normal) * 1e6
+        figures['resets, % of the run'] = 100 * sum(resets) / (last - first)
+    return figures
+
+
+def run(kind: str, log_dir: Path, args: argparse.Namespace, seed: int) -> None:
+    """One skeleton or graph run with every node process timestamping into ``log_dir``."""
+    log_dir.mkdir(parents=True)
+    path = os.pathsep.join(filter(None, (str(PROBE_DIR), os.environ.get('PYTHONPATH'))))
+    # The node processes inherit this environment; it is restored after the run.
+    with mock.patch.dict(os.environ, {'PYTHONPATH': path, 'PULLTOY_HOP_LOG': str(log_dir)}):
+        if kind == 'skeleton':
+            bench_skeleton(args.rounds)
+        else:
+            bench_graph(args.episodes, composed=False, seed=seed)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
+    parser.add_argument('--repeats', type=int, default=5)
+    parser.add_argument('--episodes', type=int, default=150)
+    parser.add_argument('--rounds', type=int, default=3000)
+    args = parser.parse_args(argv)
+    runs: dict[str, list[dict[str, float]]] = {'skeleton': [], 'graph': []}
+    with tempfile.TemporaryDirectory(prefix='pulltoy_hops_') as tmp:
+        for repeat in range(args.repeats):  # interleaved: both columns see the same load
+            for kind in runs:
+                log_dir = Path(tmp) / f'{kind}_{repeat}'
+                run(kind, log_dir, args, repeat)
+                runs[kind].append(analyse(log_dir))
+    rows = list(runs['graph'][0])
+    print(f'medians of {args.repeats} interleaved runs (us, steady state)')
+    print(f'{"":42s} {"skeleton":>9s} {"graph":>9s} {"graph - skeleton":>17s}')
+    for row in rows:
+        values = [statistics.median(run[row] for run in runs[kind] if row in run)
+                  if any(row in run for run in runs[kind]) else None for kind in runs]
+        skeleton, graph = values
+        shown = [f'{v:9.1f}' if v is not None else f'{"":9s}' for v in values]
+        difference = f'{graph - skeleton:+17.1f}' if skeleton is not None else ''
+        print(f'{row:42s} {shown[0]} {shown[1]} {difference}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
