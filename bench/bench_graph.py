@@ -1,8 +1,8 @@
 """
 Lockstep speed of the node graph, next to a bare 3-hop DDS ring, in one run.
 
-``python -m bench.bench_graph [--episodes 150] [--repeats 9] [--starts 10]`` prints
-(medians of ``--repeats`` interleaved runs):
+``python -m bench.bench_graph [--episodes 150] [--repeats 9] [--starts 10] [--work-us W]``
+prints (medians of ``--repeats`` interleaved runs):
 
 - ring: three processes passing one serialized Twist around (``ring/0 -> ring/1 -> ring/2
   -> ring/0``), the DDS floor of a 3-hop lockstep loop;
@@ -11,6 +11,9 @@ Lockstep speed of the node graph, next to a bare 3-hop DDS ring, in one run.
   cmd_vel Twist in, robot/odom and ball/odom Odometry out; learner: both odometries in, a
   Float64 pulltoy/angle out; pulltoy: angle in, Twist out), the floor of this graph
   (target: graph >= 0.8x skeleton);
+- with ``--work-us W``, the skeleton again with W us of busy work before each publish: what
+  a microsecond of node work costs a step on this host (more than a microsecond where the
+  cores' wake-ups get slower for it);
 - graph: sim_node + pulltoy_node + learner_node as 3 processes, lockstep ``ball`` training,
   steps/s including the resets (reset service) between episodes;
 - composed skeleton: the skeleton's three nodes in one process on one executor, the floor
@@ -33,6 +36,7 @@ RING_SIZE = 3
 RING_WARMUP = 200
 SKELETON_ROLES = ('sim', 'learner', 'pulltoy')
 COMPOSED_SKELETON = 'composed'  # the three roles in one process
+PUBLISHES = ('robot/odom', 'ball/odom', 'pulltoy/angle', 'cmd_vel')  # a step's, in the loop
 
 
 def ring_member(index: int, rounds: int) -> None:
@@ -70,18 +74,20 @@ def ring_member(index: int, rounds: int) -> None:
     spin_member([node], executor, lead if index == 0 else None)
 
 
-def skeleton_member(role: str, rounds: int) -> None:
+def skeleton_member(role: str, rounds: int, work_us: float = 0.0) -> None:
     """
     One process of the skeleton graph; ``sim`` starts the loop and times ``rounds`` steps.
 
     ``composed``: the three roles as three nodes on one executor in this process, the
-    floor of the composed graph.
+    floor of the composed graph. ``work_us``: busy-wait that long before each publish of
+    the loop (CPU time a node would spend, without touching its caches).
     """
     from geometry_msgs.msg import Twist
     from nav_msgs.msg import Odometry
     import numpy as np
     import rclpy
     from rclpy.experimental import EventsExecutor
+    from rclpy.publisher import Publisher
     from std_msgs.msg import Float64
 
     from pulltoy_ros.core.world import STATE_SIZE, WorldConfig
@@ -94,6 +100,15 @@ def skeleton_member(role: str, rounds: int) -> None:
     nodes = []
     steps = [0]
     times: list[float] = []
+
+    def busy_send(publisher, data: bytes) -> None:
+        until = time.perf_counter() + work_us * 1e-6
+        while time.perf_counter() < until:
+            pass
+        publisher.publish(data)
+
+    send = busy_send if work_us else Publisher.publish  # without work: as before, no wrapper
+
     for name in SKELETON_ROLES if role == COMPOSED_SKELETON else (role,):
         node = rclpy.create_node(f'skeleton_{name}')
         executor.add_node(node)
@@ -108,8 +123,8 @@ def skeleton_member(role: str, rounds: int) -> None:
                 steps[0] += 1
                 if steps[0] in (RING_WARMUP, RING_WARMUP + rounds):
                     times.append(time.perf_counter())
-                robot_pub.publish(robot)
-                ball_pub.publish(ball)
+                send(robot_pub, robot)
+                send(ball_pub, ball)
 
             node.create_subscription(Twist, 'cmd_vel', publish_state, STREAM_QOS, raw=True)
         elif name == 'learner':
@@ -121,7 +136,7 @@ def skeleton_member(role: str, rounds: int) -> None:
                 pair[index] = data
                 if pair[0] is not None and pair[1] is not None:
                     pair[0] = pair[1] = None
-                    angle_pub.publish(angle)
+                    send(angle_pub, angle)
 
             node.create_subscription(Odometry, 'robot/odom', lambda d: on_odometry(0, d),
                                      STREAM_QOS, raw=True)
@@ -130,7 +145,7 @@ def skeleton_member(role: str, rounds: int) -> None:
         else:
             cmd_pub = node.create_publisher(Twist, 'cmd_vel', STREAM_QOS)
             stop = cdr.encode_twist(0.0, 0.0)
-            node.create_subscription(Float64, 'pulltoy/angle', lambda _data: cmd_pub.publish(stop),
+            node.create_subscription(Float64, 'pulltoy/angle', lambda _data: send(cmd_pub, stop),
                                      STREAM_QOS, raw=True)
 
     def lead() -> None:
@@ -178,9 +193,10 @@ def spin_member(nodes, executor, lead) -> None:
         rclpy.try_shutdown()
 
 
-def bench_skeleton(rounds: int) -> float:
+def bench_skeleton(rounds: int, work_us: float = 0.0) -> float:
     """Return the steps/s of the 3-process skeleton graph (the graph's messages, no work)."""
-    return _bench_members('--skeleton-role', SKELETON_ROLES, 'SKELETON_RATE', rounds)
+    return _bench_members('--skeleton-role', SKELETON_ROLES, 'SKELETON_RATE', rounds,
+                          ('--work-us', str(work_us)))
 
 
 def bench_composed_skeleton(rounds: int) -> float:
@@ -194,15 +210,16 @@ def bench_ring(rounds: int) -> float:
                           rounds)
 
 
-def _bench_members(flag: str, members, key: str, rounds: int) -> float:
+def _bench_members(flag: str, members, key: str, rounds: int,
+                   extra: tuple[str, ...] = ()) -> float:
     """Start one process per member (the first one times); return the rate it prints."""
     from pulltoy_ros.testing.harness import RosGraph
 
     with RosGraph() as graph:
-        others = [graph.start('bench.bench_graph', args=[flag, member], wait=False)
+        others = [graph.start('bench.bench_graph', args=[flag, member, *extra], wait=False)
                   for member in members[1:]]
         head = graph.start('bench.bench_graph', wait=False,
-                           args=[flag, members[0], '--rounds', str(rounds)])
+                           args=[flag, members[0], '--rounds', str(rounds), *extra])
         graph.spin_until(lambda: f'{key}=' in head.log() or head.returncode is not None, 120.0,
                          f'the {key} result')
         if f'{key}=' not in head.log():
@@ -290,18 +307,24 @@ def main(argv: list[str] | None = None) -> int:
     # three is a coin toss at the target.
     parser.add_argument('--repeats', type=int, default=9)
     parser.add_argument('--starts', type=int, default=10, help='bring-ups timed for discovery')
+    parser.add_argument('--work-us', type=float, default=0.0,
+                        help='also time the skeleton with this much busy work before each '
+                        'publish (what a microsecond of node work costs the loop here)')
     args, _ = parser.parse_known_args(argv)
     if args.ring_member >= 0:
         ring_member(args.ring_member, args.rounds)
         return 0
     if args.skeleton_role:
-        skeleton_member(args.skeleton_role, args.rounds)
+        skeleton_member(args.skeleton_role, args.rounds, args.work_us)
         return 0
     # Interleaved repeats: the ratio of each repeat is measured under the same load.
     rings, skeletons, graphs, composed_skeletons, composeds = [], [], [], [], []
+    worked: list[float] = []  # the skeleton with --work-us
     for seed in range(args.repeats):
         rings.append(bench_ring(args.rounds))
         skeletons.append(bench_skeleton(args.rounds))
+        if args.work_us:
+            worked.append(bench_skeleton(args.rounds, args.work_us))
         graphs.append(bench_graph(args.episodes, composed=False, seed=seed))
         composed_skeletons.append(bench_composed_skeleton(args.rounds))
         composeds.append(bench_graph(args.episodes, composed=True, seed=seed))
@@ -316,6 +339,12 @@ def main(argv: list[str] | None = None) -> int:
           f"(all: {', '.join(f'{r:.0f}' for r in rings)})")
     print(f'skeleton (the graph, no work)  {skeleton:8.0f} steps/s  '
           f"(all: {', '.join(f'{r:.0f}' for r in skeletons)})")
+    if worked:
+        added = [1e6 / busy - 1e6 / floor for busy, floor in zip(worked, skeletons)]
+        print(f'skeleton + {args.work_us:g} us work a publish {statistics.median(worked):6.0f} '
+              f'steps/s  (a step {statistics.median(added):+.0f} us for '
+              f'{len(PUBLISHES) * args.work_us:g} us of work; per run '
+              f"{', '.join(f'{a:+.0f}' for a in added)})")
     print(f'graph (3 processes, lockstep)  {graph.steps_per_second:8.0f} steps/s  '
           f'= {statistics.median(ratios):.2f}x skeleton (target >= 0.8x; per run '
           f"{', '.join(f'{r:.2f}' for r in ratios)}), {statistics.median(ring_ratios):.2f}x "

@@ -9,13 +9,13 @@ prints the medians over the repeats of each run's steady state (from the 300th s
 
 - us a step (all of it, resets included);
 - each node's part of the loop: from taking the message that makes it act to the end of
-  the publish that passes the loop on (sim: cmd_vel in -> ball/odom out; learner:
-  ball/odom in -> pulltoy/angle out; pulltoy: angle in -> cmd_vel out);
+  the publish that passes the loop on (sim: cmd_vel in -> ball/odom out; learner: the
+  second of an odometry pair in -> pulltoy/angle out; pulltoy: angle in -> cmd_vel out);
 - each transit: from the end of a publish to the start of its callback in the next
   process (DDS, the executor's wake-up, rclpy taking the message);
 - the graph's resets: from the learner taking the episode's last state to its next angle
   out (the reset request, the sim's reset and start state, the answer), against one
-  normal step (ball/odom in to the next), and the share of the run they take.
+  normal step (a pair in to the next), and the share of the run they take.
 
 Where the graph's column exceeds the skeleton's is what the nodes add to a step. The
 timestamps cost about a microsecond each, in both columns.
@@ -40,7 +40,7 @@ WARMUP_STEPS = 300
 TAIL_STEPS = 50
 # (row, process, topic taken, topic published): each node's part of the loop
 PARTS = (('sim: cmd_vel in -> ball/odom out', 'sim', '/cmd_vel', '/ball/odom'),
-         ('learner: ball/odom in -> angle out', 'learner', '/ball/odom', '/pulltoy/angle'),
+         ('learner: odometry pair in -> angle out', 'learner', None, '/pulltoy/angle'),
          ('pulltoy: angle in -> cmd_vel out', 'pulltoy', '/pulltoy/angle', '/cmd_vel'))
 # (row, publisher, subscriber, topic)
 TRANSITS = (('transit robot/odom', 'sim', 'learner', '/robot/odom'),
@@ -75,17 +75,30 @@ def of(events, kind: str, name: str) -> list[tuple]:
     return [event for event in events if event[1] == kind and event[2] == name]
 
 
-def part_times(events, taken: str, published: str) -> list[tuple[float, float]]:
-    """(start, seconds) from each callback on ``taken`` to the end of its ``published``."""
+def part_times(takes, publishes) -> list[tuple[float, float]]:
+    """(start, seconds) from each callback in ``takes`` to the end of a publish inside it."""
     times = []
-    publishes = iter(of(events, 'pub', published))
+    publishes = iter(publishes)
     pub = next(publishes, None)
-    for start, _, _, end in of(events, 'in', taken):
+    for start, _, _, end in takes:
         while pub is not None and pub[0] < start:
             pub = next(publishes, None)
         if pub is not None and pub[0] <= end:
             times.append((start, pub[3] - start))
     return times
+
+
+def pair_takes(learner) -> list[tuple]:
+    """Return the learner's callbacks that complete an odometry pair (either comes first)."""
+    takes, pending = [], None
+    for event in learner:
+        if event[1] == 'in' and event[2] in ('/robot/odom', '/ball/odom'):
+            if pending is not None and pending != event[2]:
+                takes.append(event)
+                pending = None
+            else:
+                pending = event[2]
+    return takes
 
 
 def transit_times(sender, receiver, topic: str) -> list[tuple[float, float]]:
@@ -98,22 +111,22 @@ def reset_times(learner) -> tuple[list[float], list[float]]:
     """
     Return the resets' and the normal steps' seconds, from the learner's events.
 
-    A reset: from a state the learner took without answering to its next angle out. A
-    normal step: from a state it answered to the next state.
+    A reset: from a pair the learner took without answering to its next angle out. A
+    normal step: from a pair it answered to the next pair.
     """
-    taken = of(learner, 'in', '/ball/odom')
-    angles = [event[3] for event in of(learner, 'pub', '/pulltoy/angle')]
+    takes = pair_takes(learner)
+    angles = of(learner, 'pub', '/pulltoy/angle')
     resets, steps = [], []
     index = 0
-    for current, following in zip(taken, taken[1:]):
-        while index < len(angles) and angles[index] < current[0]:
+    for current, following in zip(takes, takes[1:]):
+        while index < len(angles) and angles[index][0] < current[0]:
             index += 1
         if index == len(angles):
             break
-        if angles[index] <= current[3]:
+        if angles[index][0] <= current[3]:
             steps.append(following[0] - current[0])
         else:
-            resets.append(angles[index] - current[0])
+            resets.append(angles[index][3] - current[0])
     return resets, steps
 
 
@@ -129,15 +142,16 @@ def analyse(log_dir: Path) -> dict[str, float]:
 
     figures = {'us a step': (last - first) / (len(steps) - 1) * 1e6}
     for row, role, taken, published in PARTS:
-        figures[row] = median(part_times(events[role], taken, published))
+        takes = pair_takes(events[role]) if role == 'learner' else of(events[role], 'in', taken)
+        figures[row] = median(part_times(takes, of(events[role], 'pub', published)))
     for row, sender, receiver, topic in TRANSITS:
         figures[row] = median(transit_times(events[sender], events[receiver], topic))
     figures['loop (parts + transits but robot/odom)'] = sum(
         figures[row] for row, *_ in PARTS + TRANSITS[1:])
     resets, normal = reset_times([e for e in events['learner'] if first <= e[0] <= last])
+    figures['normal step: pair in -> next pair in'] = statistics.median(normal) * 1e6
     if resets:
-        figures['reset: last state in -> next angle out'] = statistics.median(resets) * 1e6
-        figures['normal step: state in -> next state in'] = statistics.median(normal) * 1e6
+        figures['reset: last pair in -> next angle out'] = statistics.median(resets) * 1e6
         figures['resets, % of the run'] = 100 * sum(resets) / (last - first)
     return figures
 
@@ -177,6 +191,10 @@ def main(argv: list[str] | None = None) -> int:
         shown = [f'{v:9.1f}' if v is not None else f'{"":9s}' for v in values]
         difference = f'{graph - skeleton:+17.1f}' if skeleton is not None else ''
         print(f'{row:42s} {shown[0]} {shown[1]} {difference}')
+    ratios = [skeleton['us a step'] / graph['us a step']
+              for skeleton, graph in zip(runs['skeleton'], runs['graph'])]
+    print(f'graph / skeleton steps/s: median {statistics.median(ratios):.2f} '
+          f"(per run {', '.join(f'{ratio:.2f}' for ratio in ratios)})")
     return 0
 
 
