@@ -5,9 +5,10 @@ Only ``robot/odom``, ``ball/odom`` and ``learner/episode`` are decoded (vectoriz
 reads, :mod:`pulltoy_ros.bag.cdr_columns`); the states are rebuilt as
 :func:`pulltoy_ros.msgs.convert.odometry_to_state` does, and every criterion is the
 core's (:class:`~pulltoy_ros.core.world.World`), so a bag written from an in-process run
-gives that run's numbers. Episode ``k`` holds the states logged after the ``k-1``-th
-``learner/episode`` message and up to the ``k``-th; what follows the last one is an
-incomplete episode. Run and episode labels follow the convention of docs/bags.md.
+gives that run's numbers. Episode ``k`` holds the states after the ``k-1``-th
+``learner/episode`` message and up to the ``k``-th (by the sim time of the episode's last
+state that each message names, else by the order they were logged); what follows the last
+one is an incomplete episode. Run and episode labels follow the convention of docs/bags.md.
 """
 
 from __future__ import annotations
@@ -116,6 +117,11 @@ def _number(text: str | None) -> float | None:
     except ValueError:
         return None
     return value if value is not None and math.isfinite(value) else None
+
+
+def _stamp(text: str | None) -> int | None:
+    """Return the stamp (ns, a non-negative integer) ``text`` spells, else None."""
+    return int(text) if text is not None and text.isascii() and text.isdigit() else None
 
 
 def _find(path: Path, recorded: dict[str, Any], wanted: str) -> str | None:
@@ -233,6 +239,24 @@ def _episode_ends(batch: Batch) -> list[tuple[int, dict[str, str]]]:
     return ends
 
 
+def episode_numbers(ends: list[tuple[int, dict[str, str]]],
+                    robot: dict[str, np.ndarray]) -> np.ndarray:
+    """
+    Return each state's episode: how many of the ``learner/episode`` ``ends`` come before it.
+
+    By sim time where every end names the stamp of its episode's last state (``stamp_ns``)
+    and sim time never goes back in the bag: then an end that reached the recorder after
+    the next episode's start (two writers, no order between them) still ends its own. Else
+    (older bags, a restarted sim) by log time: the order of arrival.
+    """
+    stamps = [_stamp(values.get('stamp_ns')) for _, values in ends]
+    if (None not in stamps and np.all(np.diff(stamps) >= 0)
+            and np.all(np.diff(robot['stamp']) >= 0)):
+        return np.searchsorted(np.array(stamps, dtype=np.int64), robot['stamp'], side='left')
+    return np.searchsorted(np.array([end[0] for end in ends], dtype=np.int64),
+                           robot['log_time'], side='left')
+
+
 def analyze_bag(path: str | os.PathLike, salvage: bool = False) -> RunAnalysis:
     """
     Read one bag and return its episodes and learning curve; raises BagError.
@@ -293,8 +317,7 @@ def analyze_bag(path: str | os.PathLike, salvage: bool = False) -> RunAnalysis:
                        f'time {stamp} ns); a damaged bag without CRCs?')
     ends.sort(key=lambda end: end[0])
     run_info = {k: v for k, v in metadata.items() if k != 'world_config'}
-    boundaries = np.searchsorted(np.array([end[0] for end in ends], dtype=np.int64),
-                                 robot['log_time'], side='left')
+    boundaries = episode_numbers(ends, robot)
     cuts = np.searchsorted(boundaries, np.arange(len(ends) + 1), side='left')
     cuts = np.append(cuts, len(boundaries))
     episodes = []

@@ -128,7 +128,7 @@ def write_trajectory(path: str | os.PathLike, episodes: Iterable[Episode],
                     if episode.rewards is not None:
                         write(t.REWARD, Float64(data=float(episode.rewards[step])), stamp)
                     stamp += period_ns
-            info = {'episode': number, 'steps': steps}
+            info = {'episode': number, 'steps': steps, 'stamp_ns': stamp}  # as learner_node
             if episode.rewards is not None:
                 info['return'] = float(np.sum(episode.rewards))
             info.update(episode.info or {})

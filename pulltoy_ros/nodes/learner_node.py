@@ -6,11 +6,12 @@ Subscribes ``robot/odom``, ``ball/odom`` (paired by stamp), ``goal/pose`` and
 where its own world parameters put it). Publishes ``pulltoy/angle`` (Float64, phi_f),
 ``learner/reward`` (Float64, every step) and ``learner/episode``
 (diagnostic_msgs/DiagnosticStatus, keys episode, return, steps, success, epsilon, mode,
-task). The odometry and the angle, every step's messages, come in and go out as serialized
-bytes (:mod:`pulltoy_ros.msgs.cdr`). At an episode's end it publishes no angle and calls
-``reset`` (call_async in a reentrant group); it acts again on the first state stamped at
-or after the ``stamp_ns`` that the sim's reset answer names, so the lockstep handshake
-survives the reset.
+task, and stamp_ns: the stamp of the episode's last state). The odometry and the angle,
+every step's messages, come in and go out as serialized bytes (:mod:`pulltoy_ros.msgs.cdr`).
+At an episode's end it publishes no angle, calls ``reset`` (call_async in a reentrant
+group), then publishes the summary; it acts again on the first state stamped at or after
+the ``stamp_ns`` that the sim's reset answer names, so the lockstep handshake survives the
+reset.
 
 ``mode``: ``train`` (learn online), ``eval`` (greedy, from ``table``), ``pulltoy`` (the
 baseline: head straight for the ball, no table). With ``table`` set, training resumes from
@@ -333,9 +334,6 @@ class LearnerNode(ParameterNode):
 
     def end_episode(self) -> None:
         self.loop.done_episodes += 1
-        # Before the reset: a recording splits episodes at this message, so it must come
-        # before the next episode's start state.
-        self.episode_pub.publish(self.episode_status())
         if not self.finished:
             self.loop.awaiting_reset = True
             self.request_reset()
@@ -343,6 +341,9 @@ class LearnerNode(ParameterNode):
             if not self.reset_client.service_is_ready():
                 self.get_logger().warning('reset service not available; waiting for it',
                                           throttle_duration_sec=WARN_PERIOD)
+        # While the sim resets. The summary names its last state's stamp: a recording
+        # splits episodes there, whether it arrives before the next start state or after.
+        self.episode_pub.publish(self.episode_status())
         every = self.values['save_every']
         if every and self.agent.episodes % every == 0:
             self.save()  # a table file: the sim starts the next episode meanwhile
@@ -365,7 +366,8 @@ class LearnerNode(ParameterNode):
         episode = self.agent.last_episode
         values = {'episode': episode.episode, 'return': episode.ret, 'steps': episode.steps,
                   'success': episode.success, 'epsilon': self.agent.epsilon,
-                  'mode': self.values['mode'], 'task': self.values['task']}
+                  'mode': self.values['mode'], 'task': self.values['task'],
+                  'stamp_ns': self.loop.last_stamp}
         return cdr.encode_diagnostic_status(
             OK, f'{self.get_name()}/episode',
             f'episode {episode.episode}: {"success" if episode.success else "failure"}',

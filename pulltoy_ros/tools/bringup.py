@@ -192,7 +192,7 @@ def episode_record(status) -> dict[str, Any]:
     for pair in status.values:
         if pair.key == 'success':
             record[pair.key] = pair.value == 'True'
-        elif pair.key in ('episode', 'steps'):
+        elif pair.key in ('episode', 'steps', 'stamp_ns'):
             record[pair.key] = int(pair.value)
         elif pair.key in ('return', 'epsilon'):
             record[pair.key] = float(pair.value)

@@ -168,3 +168,46 @@ def test_an_episode_with_no_recorded_state_is_reported_but_not_drawn(tmp_path):
     out = tmp_path / 'report'
     write_report([run], [], out, [path])
     assert '| 0 |' in (out / 'report.md').read_text()
+
+
+def write_two_episodes(path, names_stamps: bool):
+    """Two episodes (3 and 2 states) whose first end is logged after the second's start."""
+    from rclpy.serialization import serialize_message
+    from pulltoy_ros.bag import topics
+    from pulltoy_ros.bag.trajectory import episode_status
+    from pulltoy_ros.msgs.convert import state_to_odometry
+
+    with BagWriter(path) as writer:
+        channels = {name: writer.add_topic(topics.absolute(name), topics.GRAPH_TOPICS[name])
+                    for name in (topics.ROBOT_ODOM, topics.BALL_ODOM, topics.EPISODE)}
+
+        def state(stamp: int) -> None:
+            robot, ball = state_to_odometry(np.zeros(9) + [0, 0, 0, 0, 0, 0.3, 0, 0, 0],
+                                            WorldConfig(), stamp)
+            writer.write(channels[topics.ROBOT_ODOM], serialize_message(robot), stamp, stamp)
+            writer.write(channels[topics.BALL_ODOM], serialize_message(ball), stamp, stamp)
+
+        def end(episode: int, last: int, logged: int) -> None:
+            info = {'episode': episode, 'steps': 2 - episode, 'success': False}
+            if names_stamps:
+                info['stamp_ns'] = last
+            writer.write(channels[topics.EPISODE], serialize_message(episode_status(info)),
+                         logged, logged)
+
+        for stamp in (0, 10, 20, 30):
+            state(stamp)
+        end(0, 20, 31)  # after the start state of episode 1 (stamp 30)
+        state(40)
+        end(1, 40, 41)
+    return path
+
+
+def test_an_episode_end_logged_after_the_next_start_still_ends_its_own_episode(tmp_path):
+    # The learner publishes its summary after asking reset: the sim's next start state
+    # (another writer) can reach a recorder first.
+    run = analyze_bag(write_two_episodes(tmp_path / 'late_end.mcap', names_stamps=True))
+    assert [len(e.states) for e in run.episodes] == [3, 2]
+    assert [e.steps for e in run.episodes] == [2, 1]
+    # Without the stamp (older bags) the order of arrival decides.
+    run = analyze_bag(write_two_episodes(tmp_path / 'old.mcap', names_stamps=False))
+    assert [len(e.states) for e in run.episodes] == [4, 1]

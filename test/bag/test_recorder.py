@@ -15,6 +15,7 @@ from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 import numpy as np
 from pulltoy_ros.bag import cdr_columns
+from pulltoy_ros.bag.analysis import analyze_bag
 from pulltoy_ros.bag.errors import BagError
 from pulltoy_ros.bag.qos import RECORDING_DEPTH
 from pulltoy_ros.bag.reader import BagReader
@@ -242,6 +243,14 @@ def test_lockstep_start_reaches_a_learner_that_missed_the_first_state(ros_graph,
     stamps, last = recorded_start(ros_graph, episodes, recorder, bag)
     # The learner acted on the first state: the run has every state from stamp 0 on.
     assert stamps == list(range(0, last + PERIOD, PERIOD)), (stamps[:3], last)
+    # The recording splits into the learner's episodes (the last summary may have reached
+    # the recorder after it was stopped); each one's start state and steps, in its own.
+    summaries = [{v.key: int(v.value) for v in e.values if v.key in ('steps', 'stamp_ns')}
+                 for e in episodes.messages]
+    complete = [e for e in analyze_bag(bag).episodes if e.complete]
+    assert complete, 'no learner/episode in the recording'
+    assert [(len(e.states) - 1, e.stamps[-1]) for e in complete] == [
+        (s['steps'], s['stamp_ns']) for s in summaries[:len(complete)]]
 
 
 def test_replay_reproduces_the_topics_and_counts_of_a_bag(ros_graph, chase_bag):
