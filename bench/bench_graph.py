@@ -16,6 +16,11 @@ prints (medians of ``--repeats`` interleaved runs):
   cores' wake-ups get slower for it);
 - graph: sim_node + pulltoy_node + learner_node as 3 processes, lockstep ``ball`` training,
   steps/s including the resets (reset service) between episodes;
+- skeleton with resets, after each graph run: the skeleton, plus the graph's messages of an
+  episode's end every as many steps as that run's episodes averaged (the learner's summary
+  on ``learner/episode``, heard by this process as bring-up's probe hears it; the ``reset``
+  call, whose server publishes the start pair before it answers; the first angle once both
+  are in), still no work: the floor of the graph's whole message pattern;
 - composed skeleton: the skeleton's three nodes in one process on one executor, the floor
   of the composed graph;
 - composed: the same three nodes in one process on one executor (target >= 5,000 steps/s);
@@ -74,13 +79,15 @@ def ring_member(index: int, rounds: int) -> None:
     spin_member([node], executor, lead if index == 0 else None)
 
 
-def skeleton_member(role: str, rounds: int, work_us: float = 0.0) -> None:
+def skeleton_member(role: str, rounds: int, work_us: float = 0.0, episode_steps: int = 0) -> None:
     """
     One process of the skeleton graph; ``sim`` starts the loop and times ``rounds`` steps.
 
     ``composed``: the three roles as three nodes on one executor in this process, the
     floor of the composed graph. ``work_us``: busy-wait that long before each publish of
-    the loop (CPU time a node would spend, without touching its caches).
+    the loop (CPU time a node would spend, without touching its caches). ``episode_steps``:
+    end an episode every that many steps, with the graph's messages
+    (:func:`skeleton_episodes`).
     """
     from geometry_msgs.msg import Twist
     from nav_msgs.msg import Odometry
@@ -89,10 +96,11 @@ def skeleton_member(role: str, rounds: int, work_us: float = 0.0) -> None:
     from rclpy.experimental import EventsExecutor
     from rclpy.publisher import Publisher
     from std_msgs.msg import Float64
+    from std_srvs.srv import Trigger
 
     from pulltoy_ros.core.world import STATE_SIZE, WorldConfig
     from pulltoy_ros.msgs import cdr
-    from pulltoy_ros.msgs.convert import state_to_cdr
+    from pulltoy_ros.msgs.convert import reset_message, state_to_cdr
     from pulltoy_ros.nodes.base import STREAM_QOS
 
     rclpy.init()
@@ -127,6 +135,17 @@ def skeleton_member(role: str, rounds: int, work_us: float = 0.0) -> None:
                 send(ball_pub, ball)
 
             node.create_subscription(Twist, 'cmd_vel', publish_state, STREAM_QOS, raw=True)
+            if episode_steps:
+                answer = reset_message(1, 0)
+
+                def on_reset(_request, response):
+                    robot_pub.publish(robot)
+                    ball_pub.publish(ball)
+                    response.success = True
+                    response.message = answer
+                    return response
+
+                node.create_service(Trigger, 'reset', on_reset)
         elif name == 'learner':
             angle_pub = node.create_publisher(Float64, 'pulltoy/angle', STREAM_QOS)
             angle = cdr.encode_float64(0.1)
@@ -138,9 +157,11 @@ def skeleton_member(role: str, rounds: int, work_us: float = 0.0) -> None:
                     pair[0] = pair[1] = None
                     send(angle_pub, angle)
 
-            node.create_subscription(Odometry, 'robot/odom', lambda d: on_odometry(0, d),
+            take = on_odometry if not episode_steps else skeleton_episodes(
+                node, episode_steps, pair, lambda: angle_pub.publish(angle))
+            node.create_subscription(Odometry, 'robot/odom', lambda d: take(0, d),
                                      STREAM_QOS, raw=True)
-            node.create_subscription(Odometry, 'ball/odom', lambda d: on_odometry(1, d),
+            node.create_subscription(Odometry, 'ball/odom', lambda d: take(1, d),
                                      STREAM_QOS, raw=True)
         else:
             cmd_pub = node.create_publisher(Twist, 'cmd_vel', STREAM_QOS)
@@ -156,6 +177,58 @@ def skeleton_member(role: str, rounds: int, work_us: float = 0.0) -> None:
             lambda: (robot_pub.publish(robot), ball_pub.publish(ball)),
             lambda: steps[0] > 0, times, 'SKELETON_RATE', rounds)
     spin_member(nodes, executor, lead if role in ('sim', COMPOSED_SKELETON) else None)
+
+
+def skeleton_episodes(node, episode_steps: int, pair: list, send_angle):
+    """
+    Return a skeleton learner's odometry callback that ends episodes as learner_node does.
+
+    After ``episode_steps`` angles: the ``reset`` request, then the summary on
+    ``learner/episode``; the next angle once the answer and the start pair are both in.
+    """
+    from diagnostic_msgs.msg import DiagnosticStatus
+    from rclpy.callback_groups import ReentrantCallbackGroup
+    from std_srvs.srv import Trigger
+
+    from pulltoy_ros.msgs import cdr
+    from pulltoy_ros.nodes.base import EPISODE_QOS
+
+    episode_pub = node.create_publisher(DiagnosticStatus, 'learner/episode', EPISODE_QOS)
+    summary = cdr.encode_diagnostic_status(  # the size and keys of learner_node's
+        DiagnosticStatus.OK[0], 'learner_node/episode', 'episode 10: failure',
+        {'episode': '10', 'return': '-0.97', 'steps': str(episode_steps), 'success': 'False',
+         'epsilon': '0.1', 'mode': 'train', 'task': 'ball', 'stamp_ns': '123456789000'})
+    client = node.create_client(Trigger, 'reset', callback_group=ReentrantCallbackGroup())
+    request = Trigger.Request()
+    angles = [0]  # sent this episode
+    waiting = [False]
+
+    def act() -> None:
+        pair[0] = pair[1] = None
+        if angles[0] < episode_steps:
+            angles[0] += 1
+            send_angle()
+            return
+        angles[0] = 0
+        waiting[0] = True
+        client.call_async(request).add_done_callback(on_answer)
+        episode_pub.publish(summary)
+
+    def on_answer(_future) -> None:
+        waiting[0] = False
+        if pair[0] is not None and pair[1] is not None:
+            act()
+
+    def on_odometry(index: int, data: bytes) -> None:
+        pair[index] = data
+        if not waiting[0] and pair[0] is not None and pair[1] is not None:
+            act()
+
+    # A request sent before the server matched would be lost (the loop stalls); the sim
+    # resends its kick until the loop closes, so waiting here loses nothing.
+    if not client.wait_for_service(timeout_sec=60.0):
+        raise RuntimeError('the skeleton sim never served reset')
+    return on_odometry
 
 
 def close_and_time(executor, matched, kick, started, times: list[float], key: str,
@@ -193,10 +266,11 @@ def spin_member(nodes, executor, lead) -> None:
         rclpy.try_shutdown()
 
 
-def bench_skeleton(rounds: int, work_us: float = 0.0) -> float:
+def bench_skeleton(rounds: int, work_us: float = 0.0, episode_steps: int = 0) -> float:
     """Return the steps/s of the 3-process skeleton graph (the graph's messages, no work)."""
     return _bench_members('--skeleton-role', SKELETON_ROLES, 'SKELETON_RATE', rounds,
-                          ('--work-us', str(work_us)))
+                          ('--work-us', str(work_us), '--episode-steps', str(episode_steps)),
+                          episodes_heard=episode_steps > 0)
 
 
 def bench_composed_skeleton(rounds: int) -> float:
@@ -211,11 +285,19 @@ def bench_ring(rounds: int) -> float:
 
 
 def _bench_members(flag: str, members, key: str, rounds: int,
-                   extra: tuple[str, ...] = ()) -> float:
-    """Start one process per member (the first one times); return the rate it prints."""
+                   extra: tuple[str, ...] = (), episodes_heard: bool = False) -> float:
+    """
+    Start one process per member (the first one times); return the rate it prints.
+
+    ``episodes_heard``: subscribe to ``learner/episode`` as bring-up's probe does.
+    """
+    from diagnostic_msgs.msg import DiagnosticStatus
+
     from pulltoy_ros.testing.harness import RosGraph
 
     with RosGraph() as graph:
+        if episodes_heard:
+            graph.collect('learner/episode', DiagnosticStatus, qos=100, publishers=0)
         others = [graph.start('bench.bench_graph', args=[flag, member, *extra], wait=False)
                   for member in members[1:]]
         head = graph.start('bench.bench_graph', wait=False,
@@ -307,6 +389,7 @@ def main(argv: list[str] | None = None) -> int:
     # three is a coin toss at the target.
     parser.add_argument('--repeats', type=int, default=9)
     parser.add_argument('--starts', type=int, default=10, help='bring-ups timed for discovery')
+    parser.add_argument('--episode-steps', type=int, default=0, help=argparse.SUPPRESS)
     parser.add_argument('--work-us', type=float, default=0.0,
                         help='also time the skeleton with this much busy work before each '
                         'publish (what a microsecond of node work costs the loop here)')
@@ -315,17 +398,20 @@ def main(argv: list[str] | None = None) -> int:
         ring_member(args.ring_member, args.rounds)
         return 0
     if args.skeleton_role:
-        skeleton_member(args.skeleton_role, args.rounds, args.work_us)
+        skeleton_member(args.skeleton_role, args.rounds, args.work_us, args.episode_steps)
         return 0
     # Interleaved repeats: the ratio of each repeat is measured under the same load.
     rings, skeletons, graphs, composed_skeletons, composeds = [], [], [], [], []
     worked: list[float] = []  # the skeleton with --work-us
+    resetting: list[float] = []  # the skeleton with the graph run's episode ends
     for seed in range(args.repeats):
         rings.append(bench_ring(args.rounds))
         skeletons.append(bench_skeleton(args.rounds))
         if args.work_us:
             worked.append(bench_skeleton(args.rounds, args.work_us))
         graphs.append(bench_graph(args.episodes, composed=False, seed=seed))
+        resetting.append(bench_skeleton(args.rounds, episode_steps=round(
+            graphs[-1].steps / len(graphs[-1].episodes))))
         composed_skeletons.append(bench_composed_skeleton(args.rounds))
         composeds.append(bench_graph(args.episodes, composed=True, seed=seed))
     ring = statistics.median(rings)
@@ -334,6 +420,7 @@ def main(argv: list[str] | None = None) -> int:
     skeleton = statistics.median(skeletons)
     ratios = [run.steps_per_second / floor for run, floor in zip(graphs, skeletons)]
     ring_ratios = [run.steps_per_second / lap for run, lap in zip(graphs, rings)]
+    whole_ratios = [run.steps_per_second / floor for run, floor in zip(graphs, resetting)]
     print(f'medians of {args.repeats} interleaved runs')
     print(f'ring (3 processes, Twist)      {ring:8.0f} steps/s  '
           f"(all: {', '.join(f'{r:.0f}' for r in rings)})")
@@ -349,6 +436,10 @@ def main(argv: list[str] | None = None) -> int:
           f'= {statistics.median(ratios):.2f}x skeleton (target >= 0.8x; per run '
           f"{', '.join(f'{r:.2f}' for r in ratios)}), {statistics.median(ring_ratios):.2f}x "
           f'ring  [{graph.summary()}]')
+    print(f'skeleton with resets           {statistics.median(resetting):8.0f} steps/s  '
+          f"(all: {', '.join(f'{r:.0f}' for r in resetting)}): the graph "
+          f'= {statistics.median(whole_ratios):.2f}x it (per run '
+          f"{', '.join(f'{r:.2f}' for r in whole_ratios)})")
     print(f'composed skeleton (1 process)  {statistics.median(composed_skeletons):8.0f} steps/s  '
           f"(all: {', '.join(f'{r:.0f}' for r in composed_skeletons)}): the most any "
           'composed graph reaches with these executors and messages')

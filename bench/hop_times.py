@@ -2,7 +2,8 @@
 Where a lockstep step's time goes, hop by hop, in the graph and in its skeleton.
 
 ``python -m bench.hop_times [--repeats 5] [--episodes 150] [--rounds 3000]`` runs
-``bench_graph``'s skeleton and the 3-process graph in turn, each process timestamping its
+``bench_graph``'s skeleton, the 3-process graph and the skeleton with resets (as many steps
+an episode as that graph run averaged) in turn, each process timestamping its
 message callbacks and publishes (``bench/hop_probe``, loaded through ``PYTHONPATH``), and
 prints the medians over the repeats of each run's steady state (from the 300th step to the
 50th from the end):
@@ -13,17 +14,18 @@ prints the medians over the repeats of each run's steady state (from the 300th s
   second of an odometry pair in -> pulltoy/angle out; pulltoy: angle in -> cmd_vel out);
 - each transit: from the end of a publish to the start of its callback in the next
   process (DDS, the executor's wake-up, rclpy taking the message);
-- the graph's resets: from the learner taking the episode's last state to its next angle
-  out (the reset request, the sim's reset and start state, the answer), against one
-  normal step (a pair in to the next), and the share of the run they take.
+- the resets: from the learner taking the episode's last state to its next angle out (the
+  reset request, the sim's reset and start state, the answer), against one normal step (a
+  pair in to the next), and the share of the run they take.
 
 Where the graph's column exceeds the skeleton's is what the nodes add to a step. The
-timestamps cost about a microsecond each, in both columns.
+timestamps cost about a microsecond each, in every column.
 """
 
 from __future__ import annotations
 
 import argparse
+import bisect
 import json
 import os
 from pathlib import Path
@@ -102,22 +104,35 @@ def pair_takes(learner) -> list[tuple]:
 
 
 def transit_times(sender, receiver, topic: str) -> list[tuple[float, float]]:
-    """(start, seconds) from the end of the n-th publish to the start of the n-th callback."""
-    return [(taken[0], taken[0] - sent[3])
-            for sent, taken in zip(of(sender, 'pub', topic), of(receiver, 'in', topic))]
+    """
+    (start, seconds) from the end of a publish to the start of the callback it caused.
+
+    The cause is the last publish begun before the callback (not the n-th: a kick of the
+    loop published before the match is lost and would shift every pair after it).
+    """
+    sent = of(sender, 'pub', topic)
+    starts = [event[0] for event in sent]
+    times = []
+    for taken in of(receiver, 'in', topic):
+        index = bisect.bisect_left(starts, taken[0])
+        if index:
+            times.append((taken[0], taken[0] - sent[index - 1][3]))
+    return times
 
 
 def reset_times(learner) -> tuple[list[float], list[float]]:
     """
     Return the resets' and the normal steps' seconds, from the learner's events.
 
-    A reset: from a pair the learner took without answering to its next angle out. A
+    A reset: from a pair the learner took without answering to its next angle out; the
+    start pair taken meanwhile (before the sim's answer) is part of it, not a second one. A
     normal step: from a pair it answered to the next pair.
     """
     takes = pair_takes(learner)
     angles = of(learner, 'pub', '/pulltoy/angle')
     resets, steps = [], []
     index = 0
+    ended = -1  # the angle that ended the last reset
     for current, following in zip(takes, takes[1:]):
         while index < len(angles) and angles[index][0] < current[0]:
             index += 1
@@ -125,8 +140,9 @@ def reset_times(learner) -> tuple[list[float], list[float]]:
             break
         if angles[index][0] <= current[3]:
             steps.append(following[0] - current[0])
-        else:
+        elif index != ended:
             resets.append(angles[index][3] - current[0])
+            ended = index
     return resets, steps
 
 
@@ -156,16 +172,21 @@ def analyse(log_dir: Path) -> dict[str, float]:
     return figures
 
 
-def run(kind: str, log_dir: Path, args: argparse.Namespace, seed: int) -> None:
-    """One skeleton or graph run with every node process timestamping into ``log_dir``."""
+def run(kind: str, log_dir: Path, args: argparse.Namespace, seed: int,
+        episode_steps: int = 0):
+    """
+    One run of ``kind`` with every node process timestamping into ``log_dir``.
+
+    Returns the graph's result (None for a skeleton).
+    """
     log_dir.mkdir(parents=True)
     path = os.pathsep.join(filter(None, (str(PROBE_DIR), os.environ.get('PYTHONPATH'))))
     # The node processes inherit this environment; it is restored after the run.
     with mock.patch.dict(os.environ, {'PYTHONPATH': path, 'PULLTOY_HOP_LOG': str(log_dir)}):
-        if kind == 'skeleton':
-            bench_skeleton(args.rounds)
-        else:
-            bench_graph(args.episodes, composed=False, seed=seed)
+        if kind == 'graph':
+            return bench_graph(args.episodes, composed=False, seed=seed)
+        bench_skeleton(args.rounds, episode_steps=episode_steps)
+        return None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -174,27 +195,33 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--episodes', type=int, default=150)
     parser.add_argument('--rounds', type=int, default=3000)
     args = parser.parse_args(argv)
-    runs: dict[str, list[dict[str, float]]] = {'skeleton': [], 'graph': []}
+    runs: dict[str, list[dict[str, float]]] = {'skeleton': [], 'graph': [], 'resetting': []}
     with tempfile.TemporaryDirectory(prefix='pulltoy_hops_') as tmp:
-        for repeat in range(args.repeats):  # interleaved: both columns see the same load
+        for repeat in range(args.repeats):  # interleaved: the columns see the same load
+            episode_steps = 0
             for kind in runs:
                 log_dir = Path(tmp) / f'{kind}_{repeat}'
-                run(kind, log_dir, args, repeat)
+                result = run(kind, log_dir, args, repeat, episode_steps)
+                if result is not None:
+                    episode_steps = round(result.steps / len(result.episodes))
                 runs[kind].append(analyse(log_dir))
-    rows = list(runs['graph'][0])
     print(f'medians of {args.repeats} interleaved runs (us, steady state)')
-    print(f'{"":42s} {"skeleton":>9s} {"graph":>9s} {"graph - skeleton":>17s}')
-    for row in rows:
+    print(f'{"":42s} {"skeleton":>9s} {"graph":>9s} {"+resets":>9s} {"graph - skeleton":>17s}'
+          f' {"graph - +resets":>16s}')
+    for row in runs['graph'][0]:
         values = [statistics.median(run[row] for run in runs[kind] if row in run)
                   if any(row in run for run in runs[kind]) else None for kind in runs]
-        skeleton, graph = values
-        shown = [f'{v:9.1f}' if v is not None else f'{"":9s}' for v in values]
-        difference = f'{graph - skeleton:+17.1f}' if skeleton is not None else ''
-        print(f'{row:42s} {shown[0]} {shown[1]} {difference}')
-    ratios = [skeleton['us a step'] / graph['us a step']
-              for skeleton, graph in zip(runs['skeleton'], runs['graph'])]
-    print(f'graph / skeleton steps/s: median {statistics.median(ratios):.2f} '
-          f"(per run {', '.join(f'{ratio:.2f}' for ratio in ratios)})")
+        skeleton, graph, resetting = values
+        shown = ' '.join(f'{v:9.1f}' if v is not None else f'{"":9s}' for v in values)
+        differences = ' '.join(f'{graph - floor:+{width}.1f}' if floor is not None
+                               else ' ' * width
+                               for floor, width in ((skeleton, 17), (resetting, 16)))
+        print(f'{row:42s} {shown} {differences}')
+    for floor, name in (('skeleton', 'skeleton'), ('resetting', 'skeleton with resets')):
+        ratios = [bare['us a step'] / graph['us a step']
+                  for bare, graph in zip(runs[floor], runs['graph'])]
+        print(f'graph / {name} steps/s: median {statistics.median(ratios):.2f} '
+              f"(per run {', '.join(f'{ratio:.2f}' for ratio in ratios)})")
     return 0
 
 

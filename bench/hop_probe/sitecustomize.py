@@ -12,6 +12,7 @@ About a microsecond an event, in the graph's processes and the skeleton's alike.
 import atexit
 import json
 import os
+import signal
 import sys
 import time
 
@@ -52,8 +53,18 @@ def install(log_dir: str) -> None:
         record((start, 'pub', publisher.topic_name, clock()))
 
     def write() -> None:
-        with open(os.path.join(log_dir, f'{os.getpid()}.json'), 'w') as file:
-            json.dump({'argv': sys.argv, 'events': events}, file)
+        # The harness interrupts every process at the end, twice, perhaps while this runs:
+        # once SIGINT is ignored, nothing cuts the file short.
+        path = os.path.join(log_dir, f'{os.getpid()}.json')
+        while True:
+            try:
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+                with open(f'{path}.part', 'w') as file:
+                    json.dump({'argv': sys.argv, 'events': events}, file)
+                os.replace(f'{path}.part', path)
+                return
+            except KeyboardInterrupt:
+                continue
 
     rclpy.node.Node.create_subscription = timed_subscription
     rclpy.node.Node.create_service = timed_service
