@@ -24,7 +24,6 @@ import importlib
 from pathlib import Path
 import signal
 import sys
-import threading
 import time
 from typing import Any
 
@@ -209,8 +208,12 @@ def run_recorder(args: list[str] | None = None) -> int:
     report_stacks_on_sigusr1()
     command_line = sys.argv if args is None else args
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop = threading.Event()
-    previous = {sig: signal.signal(sig, lambda *_: stop.set())
+    # A flag, not a threading.Event: a handler runs between two bytecodes of the main thread,
+    # perhaps inside the handler of the signal before (a second Ctrl-C; the bring-up sends
+    # two), and Event.set takes a lock that that one may hold: the recorder hung, its bag
+    # never finished.
+    signalled: list[int] = []
+    previous = {sig: signal.signal(sig, lambda number, _frame: signalled.append(number))
                 for sig in (signal.SIGINT, signal.SIGTERM)}
     executor = EventsExecutor()
     node = None
@@ -219,7 +222,7 @@ def run_recorder(args: list[str] | None = None) -> int:
         node = RecorderNode()
         warn_unapplied_files(node, params_files(command_line))
         executor.add_node(node)
-        while not stop.is_set() and rclpy.ok():
+        while not signalled and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
         node.drain(executor)
     except (InvalidParameterValueException, ConfigError, BagError) as error:

@@ -75,6 +75,22 @@ def test_stop_signal_gives_a_finished_bag_with_every_published_message(
     assert decoded_counts(bag) == counts
 
 
+def test_a_burst_of_stop_signals_while_recording_still_finishes_the_bag(ros_graph, tmp_path):
+    # Ctrl-C pressed again, or the bring-up's stop (each child gets SIGINT twice): a handler
+    # that ran inside the one before it hung the recorder with its bag unwritten.
+    bag = tmp_path / 'run.mcap'
+    recorder = ros_graph.start('recorder_node', params={'output': str(bag),
+                                                        'flush_period': 0.05})
+    talker = start_talker(ros_graph, 10000, 2000.0)
+    ros_graph.spin_until(lambda: bag.exists() and bag.stat().st_size > 0
+                         or not talker.running(), 30.0, 'the first chunk of the bag')
+    assert talker.running(), talker.log()  # still publishing: the recorder is busy
+    for number in itertools.islice(itertools.cycle([signal.SIGTERM, signal.SIGINT]), 2000):
+        recorder.interrupt(number)
+    assert recorder.popen.wait(15) == 0, recorder.log()
+    assert decoded_counts(bag)['/robot/odom'] > 0
+
+
 def test_sigkill_then_recover_keeps_every_message_up_to_the_last_flush(ros_graph, tmp_path):
     bag = tmp_path / 'killed.mcap'
     recorder = ros_graph.start('recorder_node', params={'output': str(bag),
