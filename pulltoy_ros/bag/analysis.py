@@ -119,8 +119,9 @@ def _number(text: str | None) -> float | None:
     return value if value is not None and math.isfinite(value) else None
 
 
-def _stamp(text: str | None) -> int | None:
-    """Return the stamp (ns, a non-negative integer) ``text`` spells, else None."""
+def episode_stamp(values: dict[str, str]) -> int | None:
+    """Return the stamp of the episode's last state a ``learner/episode`` names, else None."""
+    text = values.get('stamp_ns')
     return int(text) if text is not None and text.isascii() and text.isdigit() else None
 
 
@@ -249,7 +250,7 @@ def episode_numbers(ends: list[tuple[int, dict[str, str]]],
     the next episode's start (two writers, no order between them) still ends its own. Else
     (older bags, a restarted sim) by log time: the order of arrival.
     """
-    stamps = [_stamp(values.get('stamp_ns')) for _, values in ends]
+    stamps = [episode_stamp(values) for _, values in ends]
     if (None not in stamps and np.all(np.diff(stamps) >= 0)
             and np.all(np.diff(robot['stamp']) >= 0)):
         return np.searchsorted(np.array(stamps, dtype=np.int64), robot['stamp'], side='left')

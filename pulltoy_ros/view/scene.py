@@ -86,37 +86,52 @@ class SceneBuilder:
     def __init__(self, config: WorldConfig, path_length: float = 3.0):
         self.config = config
         self.path_states = max(1, round(path_length / config.control_period))
-        self.robot_path: deque[tuple[float, float]] = deque(maxlen=self.path_states)
-        self.ball_path: deque[tuple[float, float]] = deque(maxlen=self.path_states)
+        # (the state's stamp, x, y): an episode's end forgets the states up to its last
+        self.robot_path: deque[tuple[int, float, float]] = deque(maxlen=self.path_states)
+        self.ball_path: deque[tuple[int, float, float]] = deque(maxlen=self.path_states)
         self.robot_pose: tuple[float, float, float] | None = None  # x, y, yaw
         self.ball_position: tuple[float, float] | None = None
         self.angle: float | None = None
         self.stamp_ns = 0
 
-    def new_episode(self) -> None:
-        self.robot_path.clear()
-        self.ball_path.clear()
+    def new_episode(self, last_state_ns: int | None = None) -> None:
+        """
+        Start the paths over; with ``last_state_ns``, keep the states stamped after it.
+
+        ``learner/episode`` names its episode's last state, and the next episode's first
+        states (another writer's) may have come before it.
+        """
+        for path in (self.robot_path, self.ball_path):
+            if last_state_ns is None:
+                path.clear()
+            else:
+                while path and path[0][0] <= last_state_ns:
+                    path.popleft()
         self.angle = None
 
     def robot(self, stamp_ns: int, x: float, y: float, qx: float, qy: float, qz: float,
-              qw: float) -> bool:
-        """Take a robot pose; False (and nothing kept) if a value is not finite."""
+              qw: float, state_ns: int | None = None) -> bool:
+        """
+        Take a robot pose at ``stamp_ns``; False (and nothing kept) if a value is not finite.
+
+        ``state_ns``: the message's own stamp where ``stamp_ns`` is a bag's log time.
+        """
         if not all(map(math.isfinite, (x, y, qx, qy, qz, qw))):
             return False
         if self.robot_pose is not None and math.hypot(
                 x - self.robot_pose[0], y - self.robot_pose[1]) > EPISODE_JUMP:
             self.new_episode()
         self.robot_pose = (x, y, quaternion_to_yaw(qx, qy, qz, qw))
-        self.robot_path.append((x, y))
+        self.robot_path.append((stamp_ns if state_ns is None else state_ns, x, y))
         self.stamp_ns = max(self.stamp_ns, stamp_ns)
         return True
 
-    def ball(self, stamp_ns: int, x: float, y: float) -> bool:
-        """Take a ball position; False (and nothing kept) if a value is not finite."""
+    def ball(self, stamp_ns: int, x: float, y: float, state_ns: int | None = None) -> bool:
+        """Take a ball position as :meth:`robot` takes a pose."""
         if not (math.isfinite(x) and math.isfinite(y)):
             return False
         self.ball_position = (x, y)
-        self.ball_path.append((x, y))
+        self.ball_path.append((stamp_ns if state_ns is None else state_ns, x, y))
         self.stamp_ns = max(self.stamp_ns, stamp_ns)
         return True
 
@@ -140,8 +155,8 @@ class SceneBuilder:
         return [self._entity('field', stamp, cubes=[ground], lines=[walls]),
                 self._entity('goals', stamp, lines=goals)]
 
-    def _thinned(self, path: deque[tuple[float, float]]) -> list[tuple[float, float]]:
-        points = list(path)
+    def _thinned(self, path: deque[tuple[int, float, float]]) -> list[tuple[float, float]]:
+        points = [(x, y) for _, x, y in path]
         step = -(-len(points) // MAX_PATH_POINTS)  # ceil: at most MAX_PATH_POINTS drawn
         return points[::-1][::step][::-1] if step > 1 else points
 

@@ -40,7 +40,7 @@ from foxglove.websocket import Capability, ChannelView, Client, WebSocketServer
 
 from pulltoy_ros.bag import schema
 from pulltoy_ros.bag import topics as graph
-from pulltoy_ros.bag.analysis import is_true
+from pulltoy_ros.bag.analysis import episode_stamp, is_true
 from pulltoy_ros.core.control import twist_to_wheels
 from pulltoy_ros.core.errors import ConfigError, PulltoyError
 from pulltoy_ros.core.world import WorldConfig
@@ -269,20 +269,22 @@ class ViewStream:
             log_time = stamp if log_time is None else log_time
             self._count_gap(stamp)
             x, y, qx, qy, qz, qw, linear, _, angular = cdr.decode_odometry(data)
-            self._scene_pending |= self.builder.robot(log_time, x, y, qx, qy, qz, qw)
+            self._scene_pending |= self.builder.robot(log_time, x, y, qx, qy, qz, qw,
+                                                      state_ns=stamp)
             if forward and self.wheels_channel.has_sinks():
                 self._log_wheels(linear, angular, log_time)
         elif topic == roles.ball:
             stamp = cdr.odometry_stamp(data)
             log_time = stamp if log_time is None else log_time
             x, y, *_ = cdr.decode_odometry(data)
-            self._scene_pending |= self.builder.ball(log_time, x, y)
+            self._scene_pending |= self.builder.ball(log_time, x, y, state_ns=stamp)
         elif topic == roles.angle:
             self.builder.command(cdr.decode_float64(data))
         elif topic == roles.episode:
-            self.builder.new_episode()
+            _, values = cdr.diagnostic_status(data)
+            self.builder.new_episode(episode_stamp(values))
             if forward:
-                self._log_episode(data, self.clock_ns if log_time is None else log_time)
+                self._log_episode(data, values, self.clock_ns if log_time is None else log_time)
         if log_time is None:
             return self.clock_ns
         self.clock_ns = max(self.clock_ns, log_time)
@@ -297,8 +299,7 @@ class ViewStream:
         self.wheels_channel.log({'right': float(right), 'left': float(left)},
                                 log_time=log_time)
 
-    def _log_episode(self, data: bytes, log_time: int) -> None:
-        _, values = cdr.diagnostic_status(data)
+    def _log_episode(self, data: bytes, values: dict[str, str], log_time: int) -> None:
         success = int(is_true(values.get('success')))
         self.successes.append(success)
         record = {'success': success,

@@ -78,9 +78,29 @@ def test_scene_paths_start_over_on_a_new_episode_or_a_jump_and_ignore_nan():
     assert not builder.robot(3, math.nan, 0.0, 0.0, 0.0, 0.0, 1.0)
     assert builder.robot_pose[0] == 0.01
     builder.robot(4, 0.5, 0.5, 0.0, 0.0, 0.0, 1.0)  # teleported: a reset
-    assert list(builder.robot_path) == [(0.5, 0.5)]
+    assert list(builder.robot_path) == [(4, 0.5, 0.5)]
     builder.new_episode()
     assert not builder.robot_path
+
+
+def test_an_episode_end_that_comes_after_the_next_start_keeps_the_next_episodes_path():
+    # learner/episode names its last state's stamp; the sim's start state, another writer's,
+    # may reach the view first.
+    builder = SceneBuilder(CONFIG)
+    for stamp in range(1, 6):  # the episode, its last state at 5, then the next from 6
+        builder.robot(1000 + stamp, 0.01 * stamp, 0.0, 0.0, 0.0, 0.0, 1.0, state_ns=stamp)
+        builder.ball(1000 + stamp, 0.3, 0.01 * stamp, state_ns=stamp)
+    for stamp in (6, 7):  # a start close to the last position: no jump to tell it by
+        builder.robot(1000 + stamp, 0.06, 0.01 * stamp, 0.0, 0.0, 0.0, 1.0, state_ns=stamp)
+        builder.ball(1000 + stamp, 0.3, 0.5, state_ns=stamp)
+    builder.new_episode(5)
+    assert [point[0] for point in builder.robot_path] == [6, 7]
+    assert [point[0] for point in builder.ball_path] == [6, 7]
+    scene = protobuf_class({'schema': _schema(builder.scene()), 'schemaName':
+                            'foxglove.SceneUpdate'}).FromString(builder.scene().encode())
+    paths = next(entity for entity in scene.entities if entity.id == 'paths')
+    assert [[(p.x, p.y) for p in line.points] for line in paths.lines] == [
+        [(0.06, 0.06), (0.06, 0.07)], [(0.3, 0.5), (0.3, 0.5)]]
 
 
 def test_diagnostic_array_wraps_the_status_bytes_so_rclpy_reads_them_back():
