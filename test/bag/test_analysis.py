@@ -6,17 +6,20 @@ from collections import Counter
 import json
 
 import numpy as np
+from pulltoy_ros.bag import topics
 from pulltoy_ros.bag.analysis import analyze_bag
 from pulltoy_ros.bag.reader import BagReader
 from pulltoy_ros.bag.report import write_report
-from pulltoy_ros.bag.trajectory import Episode, write_trajectory
+from pulltoy_ros.bag.trajectory import Episode, episode_status, write_trajectory
 from pulltoy_ros.bag.writer import BagWriter
-from pulltoy_ros.core.world import Scenario, World, WorldConfig
+from pulltoy_ros.core.world import BALL_X, Scenario, STATE_SIZE, World, WorldConfig
+from pulltoy_ros.msgs.convert import state_to_odometry
 from pulltoy_ros.tools import controller_runs, experiments
 from pulltoy_ros.tools.cli import main as cli
 from pulltoy_ros.tools.controller_runs import Law
 from pulltoy_ros.tools.experiment_bags import write_compare_bag, write_moving_ball_bag
 import pytest
+from rclpy.serialization import serialize_message
 
 
 def test_episodes_time_to_catch_and_learning_curve_match_the_run(chase_bag):
@@ -145,11 +148,6 @@ def test_fig1_4_and_fig1_5_come_from_labelled_learning_bags(tmp_path, make_chase
 
 def test_an_episode_with_no_recorded_state_is_reported_but_not_drawn(tmp_path):
     # A recorder that matched late can hold a learner/episode with no state before it.
-    from rclpy.serialization import serialize_message
-    from pulltoy_ros.bag import topics
-    from pulltoy_ros.bag.trajectory import episode_status
-    from pulltoy_ros.bag.writer import BagWriter
-    from pulltoy_ros.msgs.convert import state_to_odometry
 
     path = tmp_path / 'late.mcap'
     with BagWriter(path) as writer:
@@ -172,18 +170,14 @@ def test_an_episode_with_no_recorded_state_is_reported_but_not_drawn(tmp_path):
 
 def write_two_episodes(path, names_stamps: bool):
     """Two episodes (3 and 2 states) whose first end is logged after the second's start."""
-    from rclpy.serialization import serialize_message
-    from pulltoy_ros.bag import topics
-    from pulltoy_ros.bag.trajectory import episode_status
-    from pulltoy_ros.msgs.convert import state_to_odometry
-
+    still = np.zeros(STATE_SIZE)
+    still[BALL_X] = 0.3  # apart from the robot
     with BagWriter(path) as writer:
         channels = {name: writer.add_topic(topics.absolute(name), topics.GRAPH_TOPICS[name])
                     for name in (topics.ROBOT_ODOM, topics.BALL_ODOM, topics.EPISODE)}
 
         def state(stamp: int) -> None:
-            robot, ball = state_to_odometry(np.zeros(9) + [0, 0, 0, 0, 0, 0.3, 0, 0, 0],
-                                            WorldConfig(), stamp)
+            robot, ball = state_to_odometry(still, WorldConfig(), stamp)
             writer.write(channels[topics.ROBOT_ODOM], serialize_message(robot), stamp, stamp)
             writer.write(channels[topics.BALL_ODOM], serialize_message(ball), stamp, stamp)
 
