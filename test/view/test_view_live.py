@@ -119,8 +119,11 @@ def test_client_reads_channels_and_the_pose_equals_robot_odom_at_its_stamp(ros_g
     assert {'field', 'goals', 'robot', 'ball', 'command', 'paths'} <= ids
     assert client.times and max(client.times) <= max(by_stamp)
 
-    records = [episode_record(m) for m in episodes.messages]
     curve = [json.loads(payload) for _, payload in client.received('/view/episodes')]
+    # The summaries too: one goes out after its episode's reset request, so the probe may
+    # hold the next episode's states and not yet the summary the view forwarded.
+    episodes.wait_for(max(point['episode'] for point in curve) + 1, timeout=15.0)
+    records = [episode_record(m) for m in episodes.messages]
     for point in curve:
         assert point['steps'] == records[point['episode']]['steps']
     assert len(client.received('/view/diagnostics')) == len(curve)
