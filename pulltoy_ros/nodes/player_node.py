@@ -9,7 +9,8 @@ if the bag has none, the player then publishes ``/clock`` at each message's log 
 ``wait_subscribers`` (default 0) waits, up to ``wait_timeout`` s, until every topic has
 that many subscribing nodes that will get its first message (see
 :meth:`PlayerNode.wait_for_subscribers`). The node exits when the bag has been played
-(after every reliable message is acknowledged).
+and every reliable message is acknowledged, or after ``ACK_TIMEOUT`` with a warning that
+names the topics whose subscribers did not acknowledge theirs.
 
 Parameters: ``bag`` (path), ``rate`` (> 0), ``clock``, ``topics`` (``['all']`` or names),
 ``wait_subscribers``, ``wait_timeout``.
@@ -112,7 +113,7 @@ class PlayerNode(ParameterNode):
         return False
 
     def play(self) -> dict[str, int]:
-        """Send every message at its time; return the count per topic."""
+        """Send every message at its time; return the count per topic; warn if not acked."""
         rate = self.values['rate']
         start_wall = time.monotonic_ns()
         first: int | None = None
@@ -130,8 +131,14 @@ class PlayerNode(ParameterNode):
                 self.clock_publisher.publish(clock)
             self.publishers_by_topic[topic].publish(data)
             self.played[topic] += 1
-        for publisher in self.publishers_by_topic.values():
-            publisher.wait_for_all_acked(ACK_TIMEOUT)
+        unacked = {topic: publisher.get_subscription_count()
+                   for topic, publisher in self.publishers_by_topic.items()
+                   if not publisher.wait_for_all_acked(ACK_TIMEOUT)}
+        if unacked:  # a reliable reader that is gone or stalled: it may have missed some
+            self.get_logger().warning(
+                f'not acknowledged within {ACK_TIMEOUT.nanoseconds / 1e9:g} s: '
+                + ', '.join(f'{topic} ({count} matched subscription(s))'
+                            for topic, count in unacked.items()))
         return dict(self.played)
 
     def destroy_node(self) -> None:

@@ -329,3 +329,21 @@ def test_replayed_angles_drive_a_live_pulltoy_node_to_the_recorded_commands(
     assert player.popen.wait(15) == 0, player.log()
     np.testing.assert_allclose([t.linear.x for t in twists.messages], expected['vx'], atol=1e-9)
     np.testing.assert_allclose([t.angular.z for t in twists.messages], expected['wz'], atol=1e-9)
+
+
+def test_a_subscriber_stalled_mid_play_is_named_by_the_player(ros_graph, chase_bag):
+    path, _ = chase_bag
+    pulltoy = ros_graph.start('pulltoy_node')
+    twists = ros_graph.collect('cmd_vel', Twist, qos=DEEP)
+    ros_graph.sync_with('pulltoy_node')
+    player = ros_graph.start('player_node', params={
+        'bag': str(path), 'rate': 0.5, 'topics': ['pulltoy/angle'], 'wait_subscribers': 1},
+        wait=False)
+    twists.wait_for(5, timeout=30.0)  # the play is on, and reaches pulltoy_node
+    pulltoy.interrupt(signal.SIGSTOP)  # its reader stops acknowledging, still matched
+    try:
+        assert player.popen.wait(30) == 0, player.log()
+    finally:
+        pulltoy.interrupt(signal.SIGCONT)
+    assert 'not acknowledged within 5 s: /pulltoy/angle (1 matched subscription(s))' in \
+        player.log(), player.log()
