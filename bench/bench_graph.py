@@ -49,11 +49,12 @@ def ring_member(index: int, rounds: int) -> None:
     from geometry_msgs.msg import Twist
     import rclpy
     from rclpy.experimental import EventsExecutor
+    from rclpy.signals import SignalHandlerOptions
 
     from pulltoy_ros.msgs import cdr
     from pulltoy_ros.nodes.base import STREAM_QOS
 
-    rclpy.init()
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)  # as the nodes: run()
     node = rclpy.create_node(f'ring_{index}')
     executor = EventsExecutor()
     executor.add_node(node)
@@ -94,6 +95,7 @@ def skeleton_member(role: str, rounds: int, work_us: float = 0.0, episode_steps:
     import numpy as np
     import rclpy
     from rclpy.experimental import EventsExecutor
+    from rclpy.signals import SignalHandlerOptions
     from rclpy.publisher import Publisher
     from std_msgs.msg import Float64
     from std_srvs.srv import Trigger
@@ -103,7 +105,7 @@ def skeleton_member(role: str, rounds: int, work_us: float = 0.0, episode_steps:
     from pulltoy_ros.msgs.convert import reset_message, state_to_cdr
     from pulltoy_ros.nodes.base import STREAM_QOS
 
-    rclpy.init()
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)  # as the nodes: run()
     executor = EventsExecutor()
     nodes = []
     steps = [0]
@@ -249,15 +251,14 @@ def close_and_time(executor, matched, kick, started, times: list[float], key: st
 def spin_member(nodes, executor, lead) -> None:
     """Run ``lead`` (the timing member) or spin as the nodes do until stopped; shut down."""
     import rclpy
-    from rclpy.executors import ExternalShutdownException
 
-    from pulltoy_ros.nodes.rclpy_workarounds import spin
+    from pulltoy_ros.nodes.rclpy_workarounds import spin, stop_on_signals
     try:
         if lead is not None:
-            lead()
+            lead()  # Python's own SIGINT handler: a Ctrl-C raises KeyboardInterrupt here
         else:
-            spin(executor)
-    except (KeyboardInterrupt, ExternalShutdownException):
+            spin(executor, stop_on_signals())
+    except KeyboardInterrupt:
         pass
     finally:
         executor.shutdown()

@@ -1,10 +1,11 @@
 """
 What every pulltoy_ros node shares: the Jazzy ``main()``, QoS profiles, and parameters.
 
-``main()`` follows demo_nodes_py on Jazzy (init, build, spin in ``try``, swallow
-``KeyboardInterrupt`` / ``ExternalShutdownException``, destroy, ``try_shutdown``), with the
-workarounds of this rclpy build, each named in :mod:`pulltoy_ros.nodes.rclpy_workarounds`,
-and the params-file checks of :mod:`pulltoy_ros.nodes.params_files`.
+``main()`` follows demo_nodes_py on Jazzy (init, build, spin in ``try``, destroy,
+``try_shutdown``), with the workarounds of this rclpy build, each named in
+:mod:`pulltoy_ros.nodes.rclpy_workarounds` (one: a stop signal ends the spin loop rather
+than raise KeyboardInterrupt into a callback), and the params-file checks of
+:mod:`pulltoy_ros.nodes.params_files`.
 
 :class:`ParameterNode` declares a node's parameters from a table of :class:`Param` (typed
 default, description, check), validates every change in an on-set callback (unknown
@@ -33,14 +34,14 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import PublisherEventCallbacks
-from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
-                              NotInitializedException)
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 
 # Latched data (goal poses): late joiners get the last sample (nav2's map profile).
 LATCHED_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
@@ -71,6 +72,10 @@ def run(node_factories: Sequence[Callable[[], Node]], args: list[str] | None = N
     The core's compiled kernels are ready (compiled, or loaded from numba's disk cache)
     before the first node is created, hence before any node is discoverable.
 
+    SIGINT and SIGTERM end the loop (:func:`~pulltoy_ros.nodes.rclpy_workarounds.
+    stop_on_signals`): the callback in flight finishes, the nodes are destroyed, the
+    context is shut down, exit code 0; a signal while the nodes are built builds no more.
+
     Several factories make a composed process (all nodes, one executor). A params file
     that sets nothing for a node (no section applies to it) is warned about once. A
     parameter refused at start-up (bad value or type, a name the node does not have in
@@ -82,27 +87,31 @@ def run(node_factories: Sequence[Callable[[], Node]], args: list[str] | None = N
     files = params_files(command_line)
     logger = rclpy.logging.get_logger('pulltoy_ros')
     try:
-        rclpy.init(args=args)
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     except rclpy_implementation.RCLError as error:
         logger.error(f'refused to start: {error}')
         return 2
-    # Compile (or load from the disk cache) every kernel before any node exists on
-    # the graph, so that no lockstep step ever waits for a compilation.
-    compile_all_kernels(logger.info)
+    try:
+        # Compile (or load from the disk cache) every kernel before any node exists on
+        # the graph, so that no lockstep step ever waits for a compilation.
+        compile_all_kernels(logger.info)
+    except KeyboardInterrupt:  # Ctrl-C while compiling: no node to take down yet
+        rclpy.try_shutdown()
+        return 0
+    stop = workarounds.stop_on_signals()
     executor = EventsExecutor()
     nodes: list[Node] = []
     code = 0
     try:
         for factory in node_factories:
+            if stop:
+                break
             nodes.append(factory())
             executor.add_node(nodes[-1])
             check_start_up(nodes[-1], files, command_line if len(node_factories) == 1 else ())
-        workarounds.spin(executor)  # EventsExecutor.spin() runs no callback
-    except (KeyboardInterrupt, ExternalShutdownException):
+        workarounds.spin(executor, stop)  # EventsExecutor.spin() runs no callback
+    except ExternalShutdownException:  # rclpy.shutdown() elsewhere in the process
         pass
-    except (rclpy_implementation.RCLError, NotInitializedException) as error:
-        if not workarounds.stopped_while_building(error):  # a signal, not an error
-            raise
     except (InvalidParameterValueException, InvalidParameterTypeException, PulltoyError) as error:
         text = str(error)
         if files and not isinstance(error, QTableError) and not any(f in text for f in files):
@@ -110,7 +119,6 @@ def run(node_factories: Sequence[Callable[[], Node]], args: list[str] | None = N
         logger.error(f'refused to start: {text}')
         code = 2
     finally:
-        workarounds.ignore_stop_signals()  # a 2nd signal in destroy_node leaks /dev/shm
         executor.shutdown()
         for node in reversed(nodes):
             node.destroy_node()
@@ -119,7 +127,6 @@ def run(node_factories: Sequence[Callable[[], Node]], args: list[str] | None = N
         # that now, while the context lives, not at some later allocation or at exit.
         gc.collect()
         rclpy.try_shutdown()
-        workarounds.ignore_stop_signals()  # in case shutdown put rclpy's handlers back
     return code
 
 

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import importlib
 from pathlib import Path
-import signal
 import sys
 import time
 from typing import Any
@@ -32,6 +31,7 @@ from pulltoy_ros.bag import topics as graph
 from pulltoy_ros.bag.errors import BagError
 from pulltoy_ros.bag.writer import BagWriter, new_bag_path
 from pulltoy_ros.core.errors import ConfigError
+from pulltoy_ros.nodes import rclpy_workarounds as workarounds
 from pulltoy_ros.nodes.base import (Param, ParameterNode, positive_finite,
                                     report_stacks_on_sigusr1, steady_clock)
 from pulltoy_ros.nodes.params_files import params_files, warn_unapplied_files
@@ -199,22 +199,17 @@ class RecorderNode(ParameterNode):
 
 def run_recorder(args: list[str] | None = None) -> int:
     """
-    Run the recorder: the Jazzy ``main()`` shape with its own SIGINT/SIGTERM handling.
+    Run the recorder: the Jazzy ``main()`` shape, stopped as every node is.
 
-    rclpy's handlers would shut the context down at once and drop what is still queued;
-    here a signal ends the spin loop, the node drains its subscriptions until they are
-    quiet for ``DRAIN_QUIET`` s (at most ``DRAIN_LIMIT`` s), and the bag is finished.
+    A signal ends the spin loop (rclpy's handlers would shut the context down at once and
+    drop what is still queued: :func:`~pulltoy_ros.nodes.rclpy_workarounds.stop_on_signals`),
+    the node drains its subscriptions until they are quiet for ``DRAIN_QUIET`` s (at most
+    ``DRAIN_LIMIT`` s), and the bag is finished.
     """
     report_stacks_on_sigusr1()
     command_line = sys.argv if args is None else args
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    # A flag, not a threading.Event: a handler runs between two bytecodes of the main thread,
-    # perhaps inside the handler of the signal before (a second Ctrl-C; the bring-up sends
-    # two), and Event.set takes a lock that that one may hold: the recorder hung, its bag
-    # never finished.
-    signalled: list[int] = []
-    previous = {sig: signal.signal(sig, lambda number, _frame: signalled.append(number))
-                for sig in (signal.SIGINT, signal.SIGTERM)}
+    stop = workarounds.stop_on_signals()
     executor = EventsExecutor()
     node = None
     code = 0
@@ -222,8 +217,7 @@ def run_recorder(args: list[str] | None = None) -> int:
         node = RecorderNode()
         warn_unapplied_files(node, params_files(command_line))
         executor.add_node(node)
-        while not signalled and rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
+        workarounds.spin(executor, stop)
         node.drain(executor)
     except (InvalidParameterValueException, ConfigError, BagError) as error:
         print(f'recorder_node: refused to start: {error}', file=sys.stderr)
@@ -233,8 +227,6 @@ def run_recorder(args: list[str] | None = None) -> int:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
     return code
 
 

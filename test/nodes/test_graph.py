@@ -20,6 +20,7 @@ from pulltoy_ros.testing import START_TIMEOUT
 from pulltoy_ros.testing.reference import lockstep_reference
 from pulltoy_ros.tools.bringup import CLOCK_REMAP, COMPOSED_MODULE, episode_record, GraphOptions
 from pulltoy_ros.tools.bringup import NODES, write_params_file
+from pulltoy_ros.tools.node_graph import stop_processes
 import pytest
 import rclpy
 from rclpy.parameter import Parameter
@@ -227,3 +228,22 @@ def test_learner_learns_ball_and_resumes_from_its_table(ros_graph, tmp_path):
     assert [r['episode'] for r in records] == [trained, trained + 1, trained + 2]
     ros_graph.stop(ros_graph.processes[-1])
     assert Agent.load(table, args).episodes == trained + 3
+
+
+@pytest.mark.parametrize('composed', [False, True], ids=['three_processes', 'composed'])
+def test_a_running_graph_stopped_by_ctrl_c_exits_0_and_logs_no_error(
+        ros_graph, tmp_path, composed):
+    options = GraphOptions(task='ball', overrides={'sim_node': {'start_paused': True}})
+    params = write_params_file(options, tmp_path / 'params.yaml')
+    episodes = ros_graph.collect('learner/episode', DiagnosticStatus, qos=DEEP, publishers=0)
+    start_graph(ros_graph, params, composed, episodes)
+    episodes.wait_for(3, timeout=60.0)  # stepping at full speed: a callback is in flight
+    processes = list(ros_graph.processes)
+    # A terminal's Ctrl-C reaches every process of its group at once; the second SIGINT of
+    # the harness (stop after interrupt) is a second Ctrl-C.
+    assert not stop_processes(processes), 'a node had to be killed'
+    for process in processes:
+        log = process.log(tail=10 ** 7)
+        assert process.returncode == 0, f'{process.name} exit {process.returncode}:\n{log}'
+        for sign in ('FATAL', 'ERROR', 'Traceback', 'Exception'):
+            assert sign not in log, f'{process.name} logged {sign!r} at its stop:\n{log}'

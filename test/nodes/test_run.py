@@ -9,16 +9,16 @@ import pytest
 
 pytestmark = pytest.mark.ros
 
-# rclpy's SIGINT handler shuts the context down; the probes do that at a point of the
-# start-up of a composed process: before the second node, or inside it before its first
-# publisher.
+# The process sends itself a SIGINT, as a Ctrl-C during the start-up of a composed process
+# would arrive: before the second node, or inside it before its first publisher. (With
+# rclpy's own handler, the context was shut down there and the next create_* raised.)
 STOPS = {
     'between_nodes': ('def stopped_then_built():\n'
-                      '    rclpy.shutdown()\n'
+                      '    os.kill(os.getpid(), signal.SIGINT)\n'
                       '    return LearnerNode()\n'),
     'inside_a_node': ('create_publisher = Node.create_publisher\n'
                       'def stopping_create_publisher(self, *args, **kwargs):\n'
-                      '    rclpy.shutdown()\n'
+                      '    os.kill(os.getpid(), signal.SIGINT)\n'
                       '    return create_publisher(self, *args, **kwargs)\n'
                       'def stopped_then_built():\n'
                       '    Node.create_publisher = stopping_create_publisher\n'
@@ -28,7 +28,7 @@ STOPS = {
 
 @pytest.mark.parametrize('stop', sorted(STOPS))
 def test_a_stop_while_the_nodes_are_being_built_exits_0_without_a_traceback(ros_graph, stop):
-    probe = ('import rclpy, sys\n'
+    probe = ('import os, signal, sys\n'
              'from rclpy.node import Node\n'
              'from pulltoy_ros.nodes.base import run\n'
              'from pulltoy_ros.nodes.learner_node import LearnerNode\n'
