@@ -10,9 +10,14 @@ import pytest
 pytestmark = pytest.mark.ros
 
 # The process sends itself a SIGINT, as a Ctrl-C during the start-up of a composed process
-# would arrive: before the second node, or inside it before its first publisher. (With
-# rclpy's own handler, the context was shut down there and the next create_* raised.)
+# would arrive: while the kernels compile, before the second node, or inside it before its
+# first publisher. (With rclpy's own handler, the context was shut down there and the next
+# create_* raised.)
 STOPS = {
+    'while_compiling': ('import pulltoy_ros.nodes.base as base\n'
+                        'base.compile_all_kernels = lambda log: os.kill(os.getpid(), '
+                        'signal.SIGINT)\n'
+                        'stopped_then_built = LearnerNode\n'),
     'between_nodes': ('def stopped_then_built():\n'
                       '    os.kill(os.getpid(), signal.SIGINT)\n'
                       '    return LearnerNode()\n'),
