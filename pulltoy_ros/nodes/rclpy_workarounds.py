@@ -24,7 +24,7 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 # Bug: rclpy's handler shuts the context down inside the signal handler (on purpose since
 # ros2/rclpy#844), then raises KeyboardInterrupt wherever the main thread is. A callback in
 # flight publishes to the dead context ("[FATAL] ... Exception in 'subscriptions' callback:
-# ... publisher's context is invalid": most stops of a running lockstep graph logged one;
+# ... publisher's context is invalid": about half the stops of a running graph did;
 # the same traceback is ros-visualization/interactive_markers#88) or is cut off inside
 # (the sim's reset service); a signal while the nodes are built makes the next create_*
 # raise RCLError (downstream: splintered-reality/py_trees_ros#185, pointing at
