@@ -39,10 +39,10 @@ def stop_on_signals() -> list[int]:
     destroyed and the context is shut down in order. A list, not a threading.Event: a
     handler runs between two bytecodes of the main thread, perhaps inside the handler of
     the signal before, and Event.set takes a lock that that one may hold (the recorder hung
-    so, its bag never finished). The first signal makes the process ignore the next ones:
-    a second Ctrl-C (the bring-up sends two) changes nothing while it cleans up, and even
-    at the very end, where Python's finalization would set a function handler back to the
-    default, which kills (SIG_IGN it leaves).
+    so, its bag never finished). The first signal makes the process ignore the next ones
+    (SIG_IGN): a second Ctrl-C (the bring-up sends two) changes nothing while it cleans up,
+    nor during Python's finalization, which puts a function handler back to the default
+    (which kills) but leaves SIG_IGN in place.
     """
     signalled: list[int] = []
 
