@@ -93,12 +93,16 @@ def run(node_factories: Sequence[Callable[[], Node]], args: list[str] | None = N
         return 2
     try:
         # Compile (or load from the disk cache) every kernel before any node exists on
-        # the graph, so that no lockstep step ever waits for a compilation.
+        # the graph, so that no lockstep step ever waits for a compilation. A Ctrl-C
+        # meanwhile (a cold compile takes 20 s) is a KeyboardInterrupt: set, not inherited,
+        # since a background job starts with SIGINT ignored and stop_on_signals takes
+        # SIGINT over anyway, as rclpy's handler did.
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         compile_all_kernels(logger.info)
-    except KeyboardInterrupt:  # Ctrl-C while compiling: no node to take down yet
+        stop = workarounds.stop_on_signals()
+    except KeyboardInterrupt:  # no node to take down yet
         rclpy.try_shutdown()
         return 0
-    stop = workarounds.stop_on_signals()
     executor = EventsExecutor()
     nodes: list[Node] = []
     code = 0

@@ -12,7 +12,8 @@ pytestmark = pytest.mark.ros
 # The process sends itself a SIGINT, as a Ctrl-C during the start-up of a composed process
 # would arrive: while the kernels compile, before the second node, or inside it before its
 # first publisher. (With rclpy's own handler, the context was shut down there and the next
-# create_* raised.)
+# create_* raised.) It starts with SIGINT ignored, as a background job of a script does
+# (CI's, say): a stop handler that relied on the inherited one lost the first case's signal.
 STOPS = {
     'while_compiling': ('import pulltoy_ros.nodes.base as base\n'
                         'base.compile_all_kernels = lambda log: os.kill(os.getpid(), '
@@ -34,6 +35,7 @@ STOPS = {
 @pytest.mark.parametrize('stop', sorted(STOPS))
 def test_a_stop_while_the_nodes_are_being_built_exits_0_without_a_traceback(ros_graph, stop):
     probe = ('import os, signal, sys\n'
+             'signal.signal(signal.SIGINT, signal.SIG_IGN)\n'
              'from rclpy.node import Node\n'
              'from pulltoy_ros.nodes.base import run\n'
              'from pulltoy_ros.nodes.learner_node import LearnerNode\n'
