@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections import Counter
+from collections import Counter, deque
 import signal
 import time
 
@@ -20,6 +20,7 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow,
               pytest.mark.timeout(900)]  # 60 s of running, then the bag is read
 DURATION = 60.0  # s of lockstep running
 DEEP = 1_000_000  # probe history: nothing may be dropped
+QUIET_SPINS = 200  # probe spins (5 ms each at most) without a new message: it has them all
 TOPICS = ('robot/odom', 'ball/odom', 'pulltoy/angle', 'cmd_vel', 'learner/reward',
           'learner/episode', 'goal/pose', 'own_goal/pose', '/clock', 'field/markers')
 
@@ -33,8 +34,7 @@ def test_lockstep_graph_recorded_for_a_minute_loses_no_message(ros_graph, tmp_pa
     probes = {topic: ros_graph.collect(
         topic, message_class(GRAPH_TOPICS[topic]), publishers=0, raw=topic != 'learner/episode',
         qos=LATCHED_QOS if topic in LATCHED_TOPICS else DEEP) for topic in TOPICS}
-    for name in NODES:
-        ros_graph.start(name, params_file=params, wait=False)
+    nodes = {name: ros_graph.start(name, params_file=params, wait=False) for name in NODES}
     for topic in ('robot/odom', 'pulltoy/angle', 'cmd_vel', 'learner/episode'):
         ros_graph.spin_until(lambda: probes[topic].subscription.get_publisher_count() > 0,
                              START_TIMEOUT, f'a publisher on {topic}')
@@ -46,18 +46,27 @@ def test_lockstep_graph_recorded_for_a_minute_loses_no_message(ros_graph, tmp_pa
     assert ros_graph.call(SetBool, 'pause', SetBool.Request(data=False)).success
     started = time.monotonic()
     ros_graph.spin_for(DURATION)  # the soak itself: the probes collect all along
+    learner = nodes['learner_node']
+    mark = len(learner.log(tail=10 ** 7))
     assert ros_graph.call(SetBool, 'pause', SetBool.Request(data=True)).success
     elapsed = time.monotonic() - started
-    # Paused, the loop holds one command. Every state has its reward, every state but an
-    # episode's last its angle, every angle its command: then the probe has it all.
+    # Paused, the loop holds one command, but the learner sends its last angle again every
+    # WAIT_PERIOD (2 s), and pulltoy_node answers each; so does it for a first angle that
+    # reached the probe before pulltoy_node had matched the learner. Loop invariants on the
+    # angle count do not hold then: a probe that lagged more than 2 s behind a fast graph
+    # (1,200-1,400 steps/s here) never saw them "settle". So: once the learner says that it
+    # waits (it has answered the last state), stop it; then nothing more is sent, and the
+    # probe has it all once its counts stand still.
+    ros_graph.spin_until(lambda: 'waiting for the sim' in learner.log(tail=10 ** 7)[mark:],
+                         15.0, 'the learner to wait for the paused sim')
+    ros_graph.stop(learner)
+    counts: deque[dict[str, int]] = deque(maxlen=QUIET_SPINS + 1)
 
-    def settled() -> bool:
-        count = {topic: len(probe) for topic, probe in probes.items()}
-        return (count['learner/reward'] == count['robot/odom'] == count['ball/odom']
-                and count['cmd_vel'] == count['pulltoy/angle']
-                == count['robot/odom'] - count['learner/episode'])
+    def quiet() -> bool:  # counts only grow: equal QUIET_SPINS spins apart, none came
+        counts.append({topic: len(probe) for topic, probe in probes.items()})
+        return len(counts) == counts.maxlen and counts[0] == counts[-1]
 
-    ros_graph.spin_until(settled, 10.0, 'the last messages of the paused loop')
+    ros_graph.spin_until(quiet, 30.0, 'the probe to take the last messages')
     recorder.interrupt(signal.SIGINT)
     assert recorder.popen.wait(30) == 0, recorder.log()
     with BagReader(bag) as reader:
@@ -70,5 +79,10 @@ def test_lockstep_graph_recorded_for_a_minute_loses_no_message(ros_graph, tmp_pa
           f'{sum(recorded[t] for t in published)} recorded; per topic: '
           + ', '.join(f'{t} {published[t]}/{recorded[t]}' for t in sorted(published)))
     assert {topic: recorded[topic] for topic in published} == published
-    assert published['/robot/odom'] == published['/ball/odom'] == published['/clock']
+    # One reward and one clock tick per state; one command for each angle but those that
+    # reached the probe before pulltoy_node had matched the learner (each sent again).
+    assert (published['/robot/odom'] == published['/ball/odom'] == published['/clock']
+            == published['/learner/reward'])
+    resent = learner.log(tail=10 ** 7).count('sending the last angle')
+    assert 0 <= published['/pulltoy/angle'] - published['/cmd_vel'] <= resent
     assert steps > 1000 and len(episodes) > 10
