@@ -10,7 +10,8 @@ if the bag has none, the player then publishes ``/clock`` at each message's log 
 that many subscribing nodes that will get its first message (see
 :meth:`PlayerNode.wait_for_subscribers`). The node exits when the bag has been played
 and every reliable message is acknowledged, or after ``ACK_TIMEOUT`` with a warning that
-names the topics whose subscribers did not acknowledge theirs.
+names the topics whose subscribers did not acknowledge theirs; Ctrl-C or SIGTERM stops the
+play within ``STOP_LATENCY`` s (exit 0).
 
 Parameters: ``bag`` (path), ``rate`` (> 0), ``clock``, ``topics`` (``['all']`` or names),
 ``wait_subscribers``, ``wait_timeout``.
@@ -20,24 +21,26 @@ from __future__ import annotations
 
 import sys
 import time
-from typing import Any
+from typing import Any, Sequence
 
 from pulltoy_ros.bag import qos as bag_qos
 from pulltoy_ros.bag import topics as graph
 from pulltoy_ros.bag.errors import BagError
 from pulltoy_ros.bag.reader import BagReader
 from pulltoy_ros.core.errors import ConfigError
+from pulltoy_ros.nodes import rclpy_workarounds as workarounds
 from pulltoy_ros.nodes.base import (non_negative, Param, ParameterNode, positive_finite,
                                     report_stacks_on_sigusr1)
 from pulltoy_ros.nodes.recorder_node import ALL_SELECTION, message_class
 from rcl_interfaces.srv import GetParameters
 import rclpy
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException
+from rclpy.signals import SignalHandlerOptions
 
 CLOCK_TYPE = 'rosgraph_msgs/msg/Clock'
 ACK_TIMEOUT = Duration(seconds=5)
 ASK_AGAIN = 1.0  # s without an answer before a subscribing node is asked again
+STOP_LATENCY = 0.1  # s: the longest sleep between two looks at the stop signals
 
 
 class PlayerNode(ParameterNode):
@@ -76,7 +79,7 @@ class PlayerNode(ParameterNode):
             self.clock_publisher = self.create_publisher(message_class(CLOCK_TYPE), graph.CLOCK,
                                                          10)
 
-    def wait_for_subscribers(self) -> bool:
+    def wait_for_subscribers(self, stop: Sequence[int] = ()) -> bool:
         """
         Wait until every topic has ``wait_subscribers`` nodes that have matched its writer.
 
@@ -92,7 +95,7 @@ class PlayerNode(ParameterNode):
         clients: dict[str, Any] = {}
         asked: dict[str, tuple[float, Any]] = {}
         ready: set[str] = set()
-        while rclpy.ok(context=self.context) and time.monotonic() < deadline:
+        while not stop and time.monotonic() < deadline:
             subscribers = {topic: subscribing_nodes(self, publisher.topic_name)
                            for topic, publisher in self.publishers_by_topic.items()}
             if all(len(subscribers[topic] & ready) >= wanted
@@ -112,19 +115,23 @@ class PlayerNode(ParameterNode):
             rclpy.spin_once(self, timeout_sec=0.01)
         return False
 
-    def play(self) -> dict[str, int]:
-        """Send every message at its time; return the count per topic; warn if not acked."""
+    def play(self, stop: Sequence[int] = ()) -> dict[str, int]:
+        """
+        Send every message at its time; return the count per topic; warn if not acked.
+
+        A signal in ``stop`` (:func:`~pulltoy_ros.nodes.rclpy_workarounds.stop_on_signals`)
+        ends the play within ``STOP_LATENCY`` s, without waiting for acknowledgements.
+        """
         rate = self.values['rate']
         start_wall = time.monotonic_ns()
         first: int | None = None
         for topic, log_time, _, data in self.reader.messages(list(self.publishers_by_topic)):
-            if not rclpy.ok(context=self.context):
-                break
             first = log_time if first is None else first
             due = start_wall + (log_time - first) / rate
-            delay = (due - time.monotonic_ns()) / 1e9
-            if delay > 0:
-                time.sleep(delay)
+            while not stop and (delay := (due - time.monotonic_ns()) / 1e9) > 0:
+                time.sleep(min(delay, STOP_LATENCY))
+            if stop:
+                return dict(self.played)
             if self.clock_publisher is not None:
                 clock = message_class(CLOCK_TYPE)()
                 clock.clock.sec, clock.clock.nanosec = divmod(log_time, 1_000_000_000)
@@ -155,22 +162,21 @@ def subscribing_nodes(node, topic: str) -> set[str]:
 def run_player(args: list[str] | None = None) -> int:
     """Play once, the Jazzy ``main()`` shape; exit code 2 on a refused bag or parameter."""
     report_stacks_on_sigusr1()
-    rclpy.init(args=args)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = workarounds.stop_on_signals()  # rclpy's handler broke the publish in flight
     node = None
     code = 0
     try:
         node = PlayerNode()
-        if node.values['wait_subscribers'] and not node.wait_for_subscribers():
+        if node.values['wait_subscribers'] and not node.wait_for_subscribers(stop) and not stop:
             node.get_logger().warning('not every topic got its subscribers; playing anyway')
         matched = {topic: publisher.get_subscription_count()
                    for topic, publisher in node.publishers_by_topic.items()}
         print(f'player_node: playing to {", ".join(f"{t} {n}" for t, n in matched.items())} '
               'matched subscription(s)', file=sys.stderr, flush=True)
-        played = node.play()
-        print(f'player_node: played {sum(played.values())} messages '
-              f'({", ".join(f"{t} {n}" for t, n in played.items())})', file=sys.stderr)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        played = node.play(stop)
+        print(f'player_node: {"stopped after" if stop else "played"} {sum(played.values())} '
+              f'messages ({", ".join(f"{t} {n}" for t, n in played.items())})', file=sys.stderr)
     except (BagError, ConfigError) as error:
         print(f'player_node: {error}', file=sys.stderr)
         code = 2

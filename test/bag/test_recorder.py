@@ -29,6 +29,7 @@ from pulltoy_ros.tools.bringup import GraphOptions, write_params_file
 import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Float64
 from std_srvs.srv import SetBool
 
 pytestmark = pytest.mark.ros
@@ -329,6 +330,18 @@ def test_replayed_angles_drive_a_live_pulltoy_node_to_the_recorded_commands(
     assert player.popen.wait(15) == 0, player.log()
     np.testing.assert_allclose([t.linear.x for t in twists.messages], expected['vx'], atol=1e-9)
     np.testing.assert_allclose([t.angular.z for t in twists.messages], expected['wz'], atol=1e-9)
+
+
+def test_a_play_stopped_by_ctrl_c_ends_at_once_with_exit_0(ros_graph, chase_bag):
+    path, _ = chase_bag
+    angles = ros_graph.collect('pulltoy/angle', Float64, qos=DEEP, publishers=0)
+    player = ros_graph.start('player_node', params={
+        'bag': str(path), 'rate': 0.1, 'topics': ['pulltoy/angle'], 'wait_subscribers': 1},
+        wait=False)
+    angles.wait_for(3, timeout=30.0)  # playing: 27 s of it left at this rate
+    player.interrupt(signal.SIGINT)
+    assert player.popen.wait(10) == 0, player.log()
+    assert 'Traceback' not in player.log() and 'stopped after' in player.log(), player.log()
 
 
 def test_a_subscriber_stalled_mid_play_is_named_by_the_player(ros_graph, chase_bag):
