@@ -79,7 +79,7 @@ class PlayerNode(ParameterNode):
             self.clock_publisher = self.create_publisher(message_class(CLOCK_TYPE), graph.CLOCK,
                                                          10)
 
-    def wait_for_subscribers(self, stop: Sequence[int] = ()) -> bool:
+    def wait_for_subscribers(self, stop: Sequence[int]) -> bool:
         """
         Wait until every topic has ``wait_subscribers`` nodes that have matched its writer.
 
@@ -115,7 +115,7 @@ class PlayerNode(ParameterNode):
             rclpy.spin_once(self, timeout_sec=0.01)
         return False
 
-    def play(self, stop: Sequence[int] = ()) -> dict[str, int]:
+    def play(self, stop: Sequence[int]) -> dict[str, int]:
         """
         Send every message at its time; return the count per topic; warn if not acked.
 

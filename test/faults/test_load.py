@@ -6,6 +6,7 @@ from collections import Counter, deque
 import signal
 import time
 
+from faultkit import full_log, wait_for_log
 from pulltoy_ros.bag.reader import BagReader
 from pulltoy_ros.bag.topics import GRAPH_TOPICS, LATCHED_TOPICS
 from pulltoy_ros.nodes.base import LATCHED_QOS
@@ -47,7 +48,7 @@ def test_lockstep_graph_recorded_for_a_minute_loses_no_message(ros_graph, tmp_pa
     started = time.monotonic()
     ros_graph.spin_for(DURATION)  # the soak itself: the probes collect all along
     learner = nodes['learner_node']
-    mark = len(learner.log(tail=10 ** 7))
+    mark = len(full_log(learner))
     assert ros_graph.call(SetBool, 'pause', SetBool.Request(data=True)).success
     elapsed = time.monotonic() - started
     # Paused, the loop holds one command, but the learner sends its last angle again every
@@ -57,8 +58,7 @@ def test_lockstep_graph_recorded_for_a_minute_loses_no_message(ros_graph, tmp_pa
     # (1,200-1,400 steps/s here) never saw them "settle". So: once the learner says that it
     # waits (it has answered the last state), stop it; then nothing more is sent, and the
     # probe has it all once its counts stand still.
-    ros_graph.spin_until(lambda: 'waiting for the sim' in learner.log(tail=10 ** 7)[mark:],
-                         15.0, 'the learner to wait for the paused sim')
+    wait_for_log(ros_graph, learner, 'waiting for the sim', after=mark)
     ros_graph.stop(learner)
     counts: deque[dict[str, int]] = deque(maxlen=QUIET_SPINS + 1)
 
@@ -83,6 +83,6 @@ def test_lockstep_graph_recorded_for_a_minute_loses_no_message(ros_graph, tmp_pa
     # reached the probe before pulltoy_node had matched the learner (each sent again).
     assert (published['/robot/odom'] == published['/ball/odom'] == published['/clock']
             == published['/learner/reward'])
-    resent = learner.log(tail=10 ** 7).count('sending the last angle')
+    resent = full_log(learner).count('sending the last angle')
     assert 0 <= published['/pulltoy/angle'] - published['/cmd_vel'] <= resent
     assert steps > 1000 and len(episodes) > 10
